@@ -116,6 +116,30 @@ pub enum GeometryError {
         /// Value.
         value: f64,
     },
+    /// A rounded step's corner radius is too small for its drop (the wall would be too steep).
+    #[error(
+        "corner radius r = {value} must be >= {min}: a smaller radius turns the wall by more than {max_turn_deg} degrees"
+    )]
+    CornerRadiusTooSmall {
+        /// Value received.
+        value: f64,
+        /// Smallest allowed radius for the step's drop.
+        min: f64,
+        /// Largest turn angle of a corner arc.
+        max_turn_deg: f64,
+    },
+    /// A rounded step's transitions do not fit into the throat or the straight part.
+    #[error(
+        "corner radius r = {value} makes each transition 2 x {half_width} long, but only 2 x {room} fits (half the step length, half the straight part): lower r or lengthen the step"
+    )]
+    CornerRadiusTooLarge {
+        /// Value received.
+        value: f64,
+        /// Half the horizontal extent of one transition.
+        half_width: f64,
+        /// Half of the shorter of the throat and the straight part.
+        room: f64,
+    },
     /// The walls touch or cross (the gap is not positive).
     #[error("walls touch or cross at x = {x}: top y = {top} <= bottom y = {bottom}")]
     WallsCross {

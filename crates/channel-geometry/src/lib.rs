@@ -38,13 +38,13 @@ pub mod query;
 pub mod spec;
 
 pub use error::GeometryError;
-pub use profile::{ConstrictionWall, FlatWall, FnWall, TabulatedWall, WallSide};
+pub use profile::{ConstrictionWall, FlatWall, FnWall, StepWall, TabulatedWall, WallSide};
 pub use query::{
     BoxMap, BoxMapInverse, DISTANCE_SCAN_STEP, Wall, WallDistance, WallDistancePlan, WallPoint,
 };
 pub use spec::{
-    ConstrictionParams, DEFAULT_GAP, DEFAULT_HEIGHT, GeometrySpec, PRESET_NAMES, StraightParams,
-    TabulatedParams, preset, presets,
+    ConstrictionParams, DEFAULT_GAP, DEFAULT_HEIGHT, GeometrySpec, PRESET_NAMES, STEP_MAX_TURN_DEG,
+    StepParams, StraightParams, TabulatedParams, preset, presets,
 };
 
 /// A wall `y = h(x)`, periodic in `x` with the channel length.

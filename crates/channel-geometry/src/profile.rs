@@ -1,5 +1,5 @@
-//! Wall profiles: flat, the `sin^d` constrictions (docs/model.md, Geometry) and tabulated walls
-//! interpolated by a periodic cubic spline.
+//! Wall profiles: flat, the `sin^d` constrictions (docs/model.md, Geometry), the rounded step
+//! ([`StepWall`]) and tabulated walls interpolated by a periodic cubic spline.
 //!
 //! Constriction (centred at `x = 0`, `|x| < l/2`, period `L`, `y_w = H/2`, `r = h/H`,
 //! `s(x) = |sin(pi x / l)|^d`):
@@ -127,6 +127,94 @@ impl WallProfile for ConstrictionWall {
             c * self.ratio + amp * s + self.sign * self.offset,
             amp * s1,
             amp * s2,
+        ]
+    }
+}
+
+/// One wall of a step constriction whose corners are rounded by circular arcs of radius `r`
+/// (the rounded step of docs/model.md, Geometry).
+///
+/// The wall is flat at its straight-part height `y_w` for `|x| >= l/2 + s` and at its throat
+/// height `y_t` for `|x| <= l/2 - s`; in between two arcs of radius `r` meet tangentially at the
+/// inflection point `|x| = l/2`, `y = (y_w + y_t)/2`. With the drop `Delta = |y_w - y_t|`, each
+/// arc turns by `theta` with `cos theta = 1 - Delta / (2 r)`, and `s = r sin theta`. With
+/// `u = |x| - l/2` and `sigma = sign(y_w - y_t)` (the top wall comes down, the bottom wall up):
+///
+/// ```text
+/// -s <= u <= 0:  y = y_t + sigma (r - sqrt(r^2 - (u + s)^2))
+///  0 <= u <= s:  y = y_w - sigma (r - sqrt(r^2 - (u - s)^2))
+/// ```
+///
+/// The profile is `C^1` (slope `tan theta` at the inflection); its curvature jumps between 0 and
+/// `1/r` at `|u| = s` and changes sign at `u = 0`. Throat heights are those of the `sin^d`
+/// family (gap `h` for any `yb`). Requires `Delta <= 2 r` (`theta <= 90 deg`); the scene limits
+/// `theta` further (see [`crate::StepParams::validate`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepWall {
+    period: f64,
+    half_len: f64,
+    radius: f64,
+    half_width: f64,
+    outer: f64,
+    throat: f64,
+}
+
+impl StepWall {
+    /// The wall `side` of a step of length `l` (between the inflection points), gap `h`, corner
+    /// radius `r`, offset `yb`, in a channel of height `H` and period `L`. Assumes parameters
+    /// checked by [`crate::StepParams::validate`].
+    pub fn new(side: WallSide, period: f64, height: f64, l: f64, h: f64, yb: f64, r: f64) -> Self {
+        // The throat and straight-part heights of the sin^d wall of the same l, h, yb.
+        let c = ConstrictionWall::new(side, period, height, l, h, yb, 2.0);
+        let throat = c.eval(0.0)[0];
+        let outer = c.eval(0.5 * period * (1.0 - 1e-12))[0];
+        Self {
+            period,
+            half_len: 0.5 * l,
+            radius: r,
+            half_width: Self::half_width_of((outer - throat).abs(), r),
+            outer,
+            throat,
+        }
+    }
+
+    /// Half the horizontal extent `s = r sin theta` of one rounded transition of drop `delta`.
+    pub fn half_width_of(delta: f64, r: f64) -> f64 {
+        let c = 1.0 - delta / (2.0 * r);
+        r * (1.0 - c * c).max(0.0).sqrt()
+    }
+
+    /// The angle `theta` (radians) by which each corner arc turns for a drop `delta`.
+    pub fn turn_angle(delta: f64, r: f64) -> f64 {
+        (1.0 - delta / (2.0 * r)).clamp(-1.0, 1.0).acos()
+    }
+}
+
+impl WallProfile for StepWall {
+    fn eval(&self, x: f64) -> [f64; 3] {
+        let xw = wrap(x, self.period);
+        let u = xw.abs() - self.half_len;
+        let (s, r) = (self.half_width, self.radius);
+        if self.outer == self.throat || u >= s {
+            return [self.outer, 0.0, 0.0];
+        }
+        if u <= -s {
+            return [self.throat, 0.0, 0.0];
+        }
+        let sigma = (self.outer - self.throat).signum();
+        // Derivatives in u; d/dx = sign(x) d/du, d2/dx2 = d2/du2.
+        let sx = if xw < 0.0 { -1.0 } else { 1.0 };
+        let (base, v, sg) = if u <= 0.0 {
+            (self.throat, u + s, sigma)
+        } else {
+            (self.outer, u - s, -sigma)
+        };
+        let q = (r * r - v * v).max(0.0).sqrt();
+        // y = base + sg (r - q); dy/du = sg v / q; d2y/du2 = sg r^2 / q^3.
+        [
+            base + sg * (r - q),
+            sx * sg * v / q,
+            sg * r * r / (q * q * q),
         ]
     }
 }

@@ -3,7 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::profile::{ConstrictionWall, FlatWall, TabulatedWall, WallSide};
+use crate::profile::{ConstrictionWall, FlatWall, StepWall, TabulatedWall, WallSide};
 use crate::{Channel, GeometryError, Spanwise};
 
 /// Default channel height `H = 4` (walls at `y = +-2`), in capsule radii.
@@ -69,6 +69,115 @@ pub struct ConstrictionParams {
     pub spanwise: Spanwise,
 }
 
+/// A step constriction with rounded corners ([`StepWall`]): flat throat of gap `h` between the
+/// inflection points `|x| = l/2`, corner arcs of radius `corner_radius`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StepParams {
+    /// Channel period `L` in `x`.
+    #[serde(alias = "L")]
+    pub length: f64,
+    /// Spanwise period (periodic) or width (duct) `D`.
+    #[serde(alias = "D")]
+    pub depth: f64,
+    /// Step length `l` between the inflection points of the two transitions.
+    #[serde(alias = "l")]
+    pub constriction_length: f64,
+    /// Gap `h` in the throat, in `(0, H)`.
+    #[serde(alias = "h", default = "default_gap")]
+    pub gap: f64,
+    /// Offset `yb`: 0 symmetric, `H/2` asymmetric (flat bottom wall).
+    #[serde(default)]
+    pub yb: f64,
+    /// Corner radius `r` of the four arcs of each wall.
+    #[serde(alias = "r")]
+    pub corner_radius: f64,
+    /// Channel height `H`.
+    #[serde(alias = "H", default = "default_height")]
+    pub height: f64,
+    /// Spanwise boundary condition.
+    #[serde(default = "default_spanwise")]
+    pub spanwise: Spanwise,
+}
+
+/// Largest turn angle of a step's corner arcs, in degrees: the wall slope stays below
+/// `tan 75 deg = 3.7`, which the coordinate map `eta = (2y - (y_top + y_bot)) / gap` resolves
+/// (a vertical wall, 90 degrees, has no map).
+pub const STEP_MAX_TURN_DEG: f64 = 75.0;
+
+impl StepParams {
+    /// Check every parameter against its allowed range.
+    pub fn validate(&self) -> Result<(), GeometryError> {
+        // The sin^d checks cover L, D, H, l, h and yb.
+        self.as_constriction().validate()?;
+        let r = self.corner_radius;
+        let delta = self.drop();
+        let r_min = delta / (2.0 * (1.0 - STEP_MAX_TURN_DEG.to_radians().cos()));
+        if !(r.is_finite() && r >= r_min) {
+            return Err(GeometryError::CornerRadiusTooSmall {
+                value: r,
+                min: r_min,
+                max_turn_deg: STEP_MAX_TURN_DEG,
+            });
+        }
+        // Both transitions must fit into the throat and into the straight part.
+        let s = StepWall::half_width_of(delta, r);
+        let room =
+            (0.5 * self.constriction_length).min(0.5 * (self.length - self.constriction_length));
+        if s > room {
+            return Err(GeometryError::CornerRadiusTooLarge {
+                value: r,
+                half_width: s,
+                room,
+            });
+        }
+        Ok(())
+    }
+
+    /// The larger of the two walls' drops from the straight part to the throat.
+    pub fn drop(&self) -> f64 {
+        let yw = 0.5 * self.height;
+        let r = self.gap / self.height;
+        (yw + self.yb.abs()) * (1.0 - r)
+    }
+
+    fn as_constriction(&self) -> ConstrictionParams {
+        ConstrictionParams {
+            length: self.length,
+            depth: self.depth,
+            constriction_length: self.constriction_length,
+            gap: self.gap,
+            yb: self.yb,
+            exponent: 2.0,
+            height: self.height,
+            spanwise: self.spanwise,
+        }
+    }
+
+    /// Validate and build the channel.
+    pub fn build(&self) -> Result<Channel, GeometryError> {
+        self.validate()?;
+        let wall = |side| {
+            StepWall::new(
+                side,
+                self.length,
+                self.height,
+                self.constriction_length,
+                self.gap,
+                self.yb,
+                self.corner_radius,
+            )
+        };
+        Ok(Channel {
+            length: self.length,
+            depth: self.depth,
+            spanwise: self.spanwise,
+            bottom: Box::new(wall(WallSide::Bottom)),
+            top: Box::new(wall(WallSide::Top)),
+        })
+    }
+}
+
 /// A straight channel (`kind = "straight"`, z-periodic) or straight duct (`kind = "duct"`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -114,7 +223,8 @@ pub struct TabulatedParams {
 /// name = "S4"
 /// ```
 /// or `kind = "constriction"` with the fields of [`ConstrictionParams`], `kind = "straight"` /
-/// `kind = "duct"` with [`StraightParams`], `kind = "tabulated"` with [`TabulatedParams`].
+/// `kind = "duct"` with [`StraightParams`], `kind = "tabulated"` with [`TabulatedParams`],
+/// `kind = "step"` with [`StepParams`].
 ///
 /// A preset may override any of its parameters (`kind = "preset"`, `name = "S4"`, `gap = 1.4`);
 /// [`GeometrySpec::resolved`] turns it into the explicit `constriction`.
@@ -158,6 +268,8 @@ pub enum GeometrySpec {
     Duct(StraightParams),
     /// Tabulated walls.
     Tabulated(TabulatedParams),
+    /// A step constriction with rounded corners.
+    Step(StepParams),
 }
 
 impl Default for StraightParams {
@@ -407,6 +519,7 @@ impl GeometrySpec {
             GeometrySpec::Straight(p) => p.build(Spanwise::Periodic),
             GeometrySpec::Duct(p) => p.build(Spanwise::Walls),
             GeometrySpec::Tabulated(p) => p.build(),
+            GeometrySpec::Step(p) => p.build(),
         }
     }
 }

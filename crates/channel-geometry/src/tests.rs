@@ -757,3 +757,126 @@ fn distance_near_steep_rounded_rectangle_edge() {
         d.distance
     );
 }
+
+fn step(yb: f64, r: f64) -> StepParams {
+    StepParams {
+        length: 30.0,
+        depth: 14.0,
+        constriction_length: 6.0,
+        gap: 1.6,
+        yb,
+        corner_radius: r,
+        height: 4.0,
+        spanwise: Spanwise::Periodic,
+    }
+}
+
+/// The rounded step against its geometric definition: flat parts at the straight-part and
+/// throat heights, the inflection at `|x| = l/2` halfway down with slope `tan theta`, and on the
+/// transitions the curvature `|y''| / (1 + y'^2)^(3/2)` of a circle of radius `r` (an identity of
+/// the arcs, independent of how the profile is written).
+#[test]
+fn rounded_step_is_flat_parts_joined_by_arcs_of_the_corner_radius() {
+    for (yb, r) in [(0.0, 1.0), (0.0, 2.5), (2.0, 2.0)] {
+        let p = step(yb, r);
+        let ch = p.build().unwrap();
+        let delta = p.drop();
+        let theta = StepWall::turn_angle(delta, r);
+        let s = StepWall::half_width_of(delta, r);
+        // Throat gap h and straight-part walls at +-2, whatever yb.
+        let gap0 = ch.top.eval(0.0)[0] - ch.bottom.eval(0.0)[0];
+        assert!((gap0 - 1.6).abs() < 1e-14, "yb {yb}: gap {gap0}");
+        for x in [0.5 * 6.0 + s + 1e-9, 14.9, -9.0] {
+            assert_eq!(ch.top.eval(x), [2.0, 0.0, 0.0], "x {x}");
+            assert_eq!(ch.bottom.eval(x), [-2.0, 0.0, 0.0], "x {x}");
+        }
+        let top = ch.top.as_ref();
+        let (yt, yw) = (top.eval(0.0)[0], 2.0);
+        assert!((yw - yt - delta).abs() < 1e-14, "drop");
+        for sx in [1.0, -1.0] {
+            let [y, y1, _] = top.eval(sx * 3.0);
+            assert!((y - 0.5 * (yt + yw)).abs() < 1e-13, "inflection height {y}");
+            // Slope tan(theta) at the inflection, rising away from the throat.
+            assert!(
+                (y1 - sx * theta.tan()).abs() < 1e-9 * theta.tan(),
+                "slope {y1}"
+            );
+        }
+        for i in 1..40 {
+            let u = -s + 2.0 * s * i as f64 / 40.0;
+            if u.abs() < 1e-9 {
+                continue;
+            }
+            let [_, y1, y2] = top.eval(3.0 + u);
+            let kappa = y2.abs() / (1.0 + y1 * y1).powf(1.5);
+            // Round-off of sqrt(r^2 - v^2) near v = r dominates: a few eps over q^3.
+            assert!(
+                (kappa * r - 1.0).abs() < 1e-10,
+                "u {u}: r kappa {}",
+                kappa * r
+            );
+        }
+        // Slope and height continuous across the three joins (C^1).
+        for xj in [3.0 - s, 3.0, 3.0 + s] {
+            let (a, b) = (top.eval(xj - 1e-9), top.eval(xj + 1e-9));
+            assert!((a[0] - b[0]).abs() < 1e-8, "height jump at {xj}");
+            assert!(
+                (a[1] - b[1]).abs() < 1e-3,
+                "slope jump at {xj}: {} {}",
+                a[1],
+                b[1]
+            );
+        }
+        // Derivatives against central differences inside each arc (the bound on y''' is that
+        // of a circle arc at slope tan theta: 3 tan(theta) / (r^2 cos^5 theta)).
+        let m3 = 3.0 * theta.tan() / (r * r * theta.cos().powi(5));
+        let xs: Vec<f64> = (1..20)
+            .flat_map(|i| {
+                let f = i as f64 / 20.0;
+                [3.0 - s * f, 3.0 + s * f * 0.999, -3.0 + s * f]
+            })
+            .filter(|x| (x.abs() - 3.0).abs() > 1e-4)
+            .collect();
+        check_fd(ch.top.as_ref(), &xs, m3);
+        if yb == 0.0 {
+            // Symmetric: the bottom wall mirrors the top one.
+            for &x in &xs {
+                let (t, b) = (ch.top.eval(x), ch.bottom.eval(x));
+                assert_eq!([t[0], t[1], t[2]], [-b[0], -b[1], -b[2]], "x {x}");
+            }
+        } else {
+            assert_eq!(ch.bottom.eval(0.0), [-2.0, 0.0, 0.0], "flat bottom wall");
+        }
+    }
+}
+
+#[test]
+fn rounded_step_bad_corner_radius() {
+    // Symmetric drop 1.2: the smallest radius is 1.2 / (2 (1 - cos 75 deg)) = 0.8094.
+    let r_min = 1.2 / (2.0 * (1.0 - 75f64.to_radians().cos()));
+    match step(0.0, 0.8).validate() {
+        Err(GeometryError::CornerRadiusTooSmall { value, min, .. }) => {
+            assert_eq!(value, 0.8);
+            assert!((min - r_min).abs() < 1e-12, "{min}");
+        }
+        other => panic!("{other:?}"),
+    }
+    assert!(step(0.0, 0.81).validate().is_ok());
+    // Each transition is 2 sqrt(1.2 r - 0.36) long (r sin theta with cos theta = 1 - 0.6/r):
+    // it exceeds half the 6-long throat (3) once 1.2 r - 0.36 > 9, r > 7.8.
+    assert!(step(0.0, 7.7).validate().is_ok());
+    assert!(matches!(
+        step(0.0, 7.9).validate(),
+        Err(GeometryError::CornerRadiusTooLarge { .. })
+    ));
+    assert!(matches!(
+        step(0.0, f64::NAN).validate(),
+        Err(GeometryError::CornerRadiusTooSmall { .. })
+    ));
+    let mut p = step(0.0, 1.0);
+    p.gap = 4.5;
+    assert!(matches!(
+        p.validate(),
+        Err(GeometryError::GapOutOfRange { .. })
+    ));
+}
