@@ -126,35 +126,7 @@ fn channel_solver_params(scene: &Scene) -> ChannelSolverParams {
 
 /// The `channel-geometry` channel of a scene.
 pub fn build_channel(scene: &Scene) -> Result<channel_geometry::Channel, DriverError> {
-    use channel_geometry::Spanwise;
-    use channel_geometry::spec::{ConstrictionParams, StraightParams};
-    let g = &scene.geometry;
-    let span = if g.side_walls() {
-        Spanwise::Walls
-    } else {
-        Spanwise::Periodic
-    };
-    match g.kind {
-        GeometryKind::Constriction => ConstrictionParams {
-            length: g.length,
-            depth: g.depth,
-            constriction_length: g.constriction_length,
-            gap: g.gap,
-            yb: g.yb,
-            exponent: g.exponent as f64,
-            height: g.height,
-            spanwise: span,
-        }
-        .build()
-        .map_err(DriverError::from),
-        _ => StraightParams {
-            length: g.length,
-            depth: g.depth,
-            height: g.height,
-        }
-        .build(span)
-        .map_err(DriverError::from),
-    }
+    scene.geometry.channel()
 }
 
 /// The background flow at mean velocity `u` (solved once per scene). Straight walls: the

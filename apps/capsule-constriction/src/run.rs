@@ -128,6 +128,12 @@ pub fn run_scene(
         &opts.out_dir.join("scene.toml"),
         scene_to_toml(scene).as_bytes(),
     )?;
+    if !scene.geometry.profile.is_empty() {
+        // The tabulated walls beside the results, for the record (the run reads the named file).
+        let src = std::path::Path::new(&scene.geometry.profile);
+        let bytes = std::fs::read(src).map_err(|e| DriverError::io(src, e))?;
+        output::write_atomic(&opts.out_dir.join("walls.csv"), &bytes)?;
+    }
     let (shape, x) = initial_positions(scene);
     let m = surface::mesh_measures(shape, &x);
     let mut model = model;

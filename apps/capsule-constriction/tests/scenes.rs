@@ -284,7 +284,7 @@ fn bending_law_key_defaults_to_linear_isotropic_and_rejects_unknown_laws() {
 
 /// Every key of the schema, written out: the resolved scene must state
 /// each one explicitly, whatever the preset and the fidelity.
-const SCENE_KEYS: [&str; 49] = [
+const SCENE_KEYS: [&str; 51] = [
     "base",
     "capsule.radius",
     "capsule.x",
@@ -296,12 +296,14 @@ const SCENE_KEYS: [&str; 49] = [
     "flow.mean_velocity",
     "flow.shear_rate",
     "geometry.constriction_length",
+    "geometry.corner_radius",
     "geometry.depth",
     "geometry.exponent",
     "geometry.gap",
     "geometry.height",
     "geometry.kind",
     "geometry.length",
+    "geometry.profile",
     "geometry.spanwise",
     "geometry.yb",
     "membrane.bending",

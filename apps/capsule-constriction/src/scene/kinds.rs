@@ -15,6 +15,10 @@ pub enum GeometryKind {
     Duct,
     /// Channel with the constriction of docs/model.md, Geometry.
     Constriction,
+    /// A step constriction with rounded corners (`geometry.corner_radius`).
+    Step,
+    /// Walls tabulated in the CSV file `geometry.profile`.
+    Tabulated,
 }
 
 /// Spanwise boundary condition.
@@ -73,7 +77,14 @@ impl BendingLawKind {
 pub(super) fn enum_choices(key: &str) -> Option<Vec<&'static str>> {
     Some(match key {
         "fidelity" => vec!["draft", "standard", "paper"],
-        "geometry.kind" => vec!["unbounded", "channel", "duct", "constriction"],
+        "geometry.kind" => vec![
+            "unbounded",
+            "channel",
+            "duct",
+            "constriction",
+            "step",
+            "tabulated",
+        ],
         "geometry.spanwise" => vec!["periodic", "walls"],
         "flow.kind" => vec!["shear", "channel"],
         "membrane.law" => vec!["neo-hookean", "skalak"],

@@ -94,9 +94,32 @@ pub fn load_scene(
             source_name: "resolved scene".into(),
             message: e.to_string(),
         })?;
+    let mut file = file;
+    if !file.geometry.profile.is_empty() {
+        let dir = match source {
+            SceneSource::Text { name, .. } => std::path::Path::new(name).parent(),
+            SceneSource::Preset(_) => None,
+        };
+        file.geometry.profile = anchored_path(&file.geometry.profile, dir);
+    }
     let scene = file.resolve();
     scene.validate()?;
     Ok(scene)
+}
+
+/// `path` made absolute: a relative path is taken relative to `dir` (the scene file's directory)
+/// or else to the current directory. The resolved scene then names the same file wherever the
+/// run is resumed from.
+fn anchored_path(path: &str, dir: Option<&std::path::Path>) -> String {
+    let p = std::path::Path::new(path);
+    let joined = match dir {
+        Some(d) if p.is_relative() => d.join(p),
+        _ => p.to_path_buf(),
+    };
+    std::path::absolute(&joined)
+        .unwrap_or(joined)
+        .to_string_lossy()
+        .into_owned()
 }
 
 /// The resolved scene as TOML text (every default explicit).

@@ -22,6 +22,7 @@
 //! | `validate` | [`Scene::validate`]: errors name key, value and allowed range |
 //! | `overrides` | dotted keys, `--set key=value`, key checking with suggestions |
 //! | `load` | [`load_scene`]: preset + file + overrides, resolved and validated |
+//! | `walls` | the walls as a channel: `sin^d`, rounded step, tabulated CSV ([`WallTable`]) |
 
 mod file;
 mod kinds;
@@ -32,6 +33,7 @@ mod resolve;
 mod resolved;
 mod sections;
 mod validate;
+mod walls;
 
 pub use file::{CapsuleFile, ProtocolFile, ResolutionFile, SceneFile};
 pub use kinds::{BendingLawKind, FlowKind, GeometryKind, LawKind, SpanwiseKind};
@@ -41,3 +43,4 @@ pub use presets::{Fidelity, SCENE_PRESETS};
 pub use resolve::{POINTS_PER_CONSTRICTION, constriction_nx};
 pub use resolved::{CapsuleConfig, ProtocolConfig, ResolutionConfig, Scene};
 pub use sections::{FlowConfig, GeometryConfig, MembraneConfig, OutputConfig};
+pub use walls::WallTable;

@@ -108,6 +108,7 @@ impl SceneFile {
                 gap: 1.6,
                 yb,
                 exponent: d,
+                ..GeometryConfig::default()
             },
             ..base.clone()
         };

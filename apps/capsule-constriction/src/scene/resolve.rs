@@ -5,11 +5,12 @@
 //!   points across the width) defaults to `global_ny` (the 4 x 4 section is square), elsewhere
 //!   to the preset's Fourier count over `D = 14`. In a constriction `global_nx` is at least
 //!   [`constriction_nx`]: the preset's count is a floor, not a fixed value.
-//! - `capsule.x`: `-(l/2 + 6)` in a constriction, 0 otherwise (docs/model.md, Run protocol).
-//! - `protocol.x_end`: `l/2 + 8` in a constriction, `capsule.x + L/2` otherwise.
+//! - `capsule.x`: `-(l/2 + 6)` in a constriction, 0 otherwise (docs/model.md, Run protocol); a
+//!   rounded step likewise, a tabulated profile 6 before its narrowed part.
+//! - `protocol.x_end`: `l/2 + 8` in a constriction (8 after a table's narrowed part),
+//!   `capsule.x + L/2` otherwise.
 
 use super::file::{CapsuleFile, ProtocolFile, ResolutionFile, SceneFile};
-use super::kinds::GeometryKind;
 use super::resolved::{CapsuleConfig, ProtocolConfig, ResolutionConfig, Scene};
 use super::sections::GeometryConfig;
 
@@ -76,10 +77,13 @@ fn resolve_resolution(
 /// drops 10-50x (docs/results/README.md, run 7). The rounded rectangle (`d = 48`) has flanks far
 /// narrower than `l`, which this count does not resolve.
 pub fn constriction_nx(g: &GeometryConfig) -> u32 {
-    if g.kind != GeometryKind::Constriction || g.constriction_length <= 0.0 {
+    let Some((xa, xb)) = g.constriction_extent() else {
+        return 0;
+    };
+    if xb <= xa {
         return 0;
     }
-    let n = (POINTS_PER_CONSTRICTION * g.length / g.constriction_length).ceil();
+    let n = (POINTS_PER_CONSTRICTION * g.length / (xb - xa)).ceil();
     if !n.is_finite() || n > 4096.0 {
         // Validation reports the geometry; keep the resolution finite meanwhile.
         return 0;
@@ -91,11 +95,7 @@ pub fn constriction_nx(g: &GeometryConfig) -> u32 {
 pub const POINTS_PER_CONSTRICTION: f64 = 12.0;
 
 fn resolve_capsule(c: &CapsuleFile, g: &GeometryConfig) -> CapsuleConfig {
-    let x_auto = if g.kind == GeometryKind::Constriction {
-        -(0.5 * g.constriction_length + 6.0)
-    } else {
-        0.0
-    };
+    let x_auto = g.constriction_extent().map_or(0.0, |(xa, _)| xa - 6.0);
     CapsuleConfig {
         radius: c.radius,
         x: c.x.unwrap_or(x_auto),
@@ -105,11 +105,9 @@ fn resolve_capsule(c: &CapsuleFile, g: &GeometryConfig) -> CapsuleConfig {
 }
 
 fn resolve_protocol(p: &ProtocolFile, g: &GeometryConfig, x0: f64) -> ProtocolConfig {
-    let x_end_auto = if g.kind == GeometryKind::Constriction {
-        0.5 * g.constriction_length + 8.0
-    } else {
-        x0 + 0.5 * g.length
-    };
+    let x_end_auto = g
+        .constriction_extent()
+        .map_or(x0 + 0.5 * g.length, |(_, xb)| xb + 8.0);
     ProtocolConfig {
         hold: p.hold,
         hold_tol: p.hold_tol,

@@ -27,6 +27,10 @@ pub struct GeometryConfig {
     pub yb: f64,
     /// Exponent `d` of `sin^d` (2 sinusoidal, 48 rounded rectangle).
     pub exponent: u32,
+    /// Corner radius `r` of the rounded step (`kind = "step"`).
+    pub corner_radius: f64,
+    /// CSV file of a tabulated profile (`kind = "tabulated"`; columns `x,y_bottom,y_top`).
+    pub profile: String,
 }
 
 impl Default for GeometryConfig {
@@ -41,6 +45,8 @@ impl Default for GeometryConfig {
             gap: 1.6,
             yb: 0.0,
             exponent: 2,
+            corner_radius: 1.0,
+            profile: String::new(),
         }
     }
 }
@@ -54,14 +60,15 @@ impl GeometryConfig {
 
     /// Whether the walls are straight (`channel`, `duct`; `unbounded` has none).
     pub fn straight(&self) -> bool {
-        self.kind != GeometryKind::Constriction
+        !self.constricted()
     }
 
-    /// `(y_bot(x), y_top(x))` of the family of docs/model.md, Geometry (straight walls at `+-H/2`
-    /// for channel and duct); `x` is wrapped into one period.
+    /// `(y_bot(x), y_top(x))` of the `sin^d` family of docs/model.md, Geometry (straight walls
+    /// at `+-H/2` for channel and duct); `x` is wrapped into one period. The rounded step and
+    /// tabulated walls are read through [`GeometryConfig::channel`].
     pub fn walls_at(&self, x: f64) -> (f64, f64) {
         let yw = 0.5 * self.height;
-        if self.straight() {
+        if self.kind != GeometryKind::Constriction {
             return (-yw, yw);
         }
         let xw = x - self.length * (x / self.length).round();

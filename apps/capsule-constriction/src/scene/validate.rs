@@ -141,7 +141,7 @@ impl Scene {
                 format!("< geometry.height / 2 = {}", 0.5 * g.height),
             ));
         }
-        if g.kind == GeometryKind::Constriction {
+        if matches!(g.kind, GeometryKind::Constriction | GeometryKind::Step) {
             if !(g.gap > 0.0 && g.gap <= g.height) {
                 return Err(DriverError::invalid(
                     "geometry.gap",
@@ -169,7 +169,9 @@ impl Scene {
                     ),
                 ));
             }
-            if g.exponent == 0 || g.exponent % 2 == 1 || g.exponent > 200 {
+            if g.kind == GeometryKind::Constriction
+                && (g.exponent == 0 || g.exponent % 2 == 1 || g.exponent > 200)
+            {
                 return Err(DriverError::invalid(
                     "geometry.exponent",
                     g.exponent,
@@ -194,12 +196,21 @@ impl Scene {
                 format!("[-L/2, L/2) = [{}, {})", -0.5 * g.length, 0.5 * g.length),
             ));
         }
+        if g.kind == GeometryKind::Tabulated && g.profile.is_empty() {
+            return Err(DriverError::invalid(
+                "geometry.profile",
+                "\"\"",
+                "a CSV file with columns x,y_bottom,y_top (geometry.kind = \"tabulated\")",
+            ));
+        }
+        // Builds (and so validates) the walls: the rounded step's corner radius, the table.
+        let channel = g.channel()?;
         // The whole sphere must clear both walls: sample the walls over its x extent.
         for k in 0..=64 {
             let s = -1.0 + 2.0 * k as f64 / 64.0;
             let xs = x + a * s;
             let half = a * (1.0 - s * s).max(0.0).sqrt();
-            let (bot, top) = g.walls_at(xs);
+            let (bot, top) = (channel.bottom_at(xs)[0], channel.top_at(xs)[0]);
             if y + half >= top || y - half <= bot {
                 return Err(DriverError::invalid(
                     "capsule.y",
