@@ -280,6 +280,78 @@ impl<G: GlobalSolver> SplitPlan<G> {
         Ok(info)
     }
 
+    /// The split velocity of `surface` at arbitrary `targets` (off the surface, on either side:
+    /// the flow field around and inside the capsule) into `out`: the local part by the
+    /// off-surface rule at the minimum image of each target with respect to the surface's
+    /// centroid, plus the global part of the last solve.
+    ///
+    /// `solve = true` first solves the global part for `surface` (as
+    /// [`SplitPlan::velocity_into`] with `refresh_global` does, and it becomes the lagged part);
+    /// `solve = false` evaluates the last solve, which must have been for this same surface.
+    pub fn field_into(
+        &mut self,
+        surface: SplitSurface<'_>,
+        targets: &[[f64; 3]],
+        out: &mut [[f64; 3]],
+        solve: bool,
+    ) -> Result<SplitInfo, GgemError> {
+        self.check(&surface)?;
+        check_len("out", targets.len(), out.len())?;
+        check_finite("targets", targets)?;
+        let mut info = SplitInfo {
+            wall_gap: f64::INFINITY,
+            ..SplitInfo::default()
+        };
+        if solve {
+            let mut on = std::mem::take(&mut self.reach_out);
+            on.resize(self.single.grid_len(), [0.0; 3]);
+            info = self.velocity_into(surface, true, &mut on)?;
+            self.reach_out = on;
+        } else if !self.smooth_valid {
+            return Err(GgemError::NotSolved);
+        }
+        let pos = surface.positions;
+        let n = pos.len() as f64;
+        let mut c = [0.0; 3];
+        for p in pos {
+            for k in 0..3 {
+                c[k] += p[k] / n;
+            }
+        }
+        let period = self.global.period();
+        let images: Vec<[f64; 3]> = targets
+            .iter()
+            .map(|t| {
+                let mut x = *t;
+                for d in 0..3 {
+                    if let Some(l) = period[d] {
+                        x[d] -= l * ((x[d] - c[d]) / l).round();
+                    }
+                }
+                x
+            })
+            .collect();
+        let mut local = vec![[0.0; 3]; targets.len()];
+        self.single.off_surface_into(
+            &self.local,
+            SurfaceRef {
+                positions: surface.positions,
+                forces: surface.forces,
+            },
+            &images,
+            &mut local,
+            &mut self.ws,
+            self.exec,
+        )?;
+        self.global.velocity_into(targets, out)?;
+        for (o, l) in out.iter_mut().zip(&local) {
+            for k in 0..3 {
+                o[k] += l[k];
+            }
+        }
+        Ok(info)
+    }
+
     /// Minus the local part at the wall nodes in reach, into `self.wall_velocity`; returns the
     /// centroid of the surface points.
     fn wall_correction(
