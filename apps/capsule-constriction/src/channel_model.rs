@@ -180,4 +180,27 @@ impl VelocityModel for ChannelModel {
     fn drain_events(&mut self) -> Vec<String> {
         std::mem::take(&mut self.events)
     }
+    fn flow_at(
+        &mut self,
+        x: &[f64],
+        targets: &[[f64; 3]],
+        out: &mut [[f64; 3]],
+    ) -> Result<bool, DriverError> {
+        // The lagged global part of the run must survive this extra solve.
+        let mut saved = Vec::new();
+        save_smooth(&self.split, &mut saved);
+        let surface = self.mech.surface(x)?;
+        let info = self.split.field_into(surface, targets, out, true);
+        restore_smooth(&mut self.split, &saved)?;
+        info?;
+        let mut bg = vec![[0.0; 3]; targets.len()];
+        self.background
+            .velocity_into(targets, &mut bg, Interpolation::Spectral)?;
+        for (o, b) in out.iter_mut().zip(&bg) {
+            for k in 0..3 {
+                o[k] += b[k];
+            }
+        }
+        Ok(true)
+    }
 }

@@ -17,6 +17,7 @@
 //! theta outer, points flattened as `[x0, y0, z0, x1, ...]`.
 
 pub mod channel_model;
+pub mod display;
 pub mod error;
 pub mod extrema;
 pub mod hold;

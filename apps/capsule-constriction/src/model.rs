@@ -149,6 +149,20 @@ pub trait VelocityModel: Send {
     fn wall_distance(&self, _x: &[f64]) -> Option<f64> {
         None
     }
+
+    /// The fluid velocity at arbitrary points `targets` (off the membrane, inside or outside)
+    /// with the membrane at grid positions `x`, into `out`; `Ok(false)` if the model cannot
+    /// evaluate its flow off the membrane (then `out` is untouched). For output only: models
+    /// may solve their long-range part again for it, which can change later warm-started
+    /// solves within their tolerance.
+    fn flow_at(
+        &mut self,
+        _x: &[f64],
+        _targets: &[[f64; 3]],
+        _out: &mut [[f64; 3]],
+    ) -> Result<bool, DriverError> {
+        Ok(false)
+    }
 }
 
 /// Affine flow `u = G x + b`: every point follows `x(t) = exp(G t) x0 + ...` exactly.

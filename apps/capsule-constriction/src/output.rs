@@ -297,6 +297,12 @@ pub fn vtp_text(
 
 /// The `.pvd` collection of `(time, file name)` snapshots.
 pub fn pvd_text(entries: &[(f64, String)]) -> String {
+    pvd_text_with(entries, &[])
+}
+
+/// The `.pvd` collection of `(time, file name)` snapshots (part 0) with static files shown at
+/// every time (parts 1, 2, ...: the walls).
+pub fn pvd_text_with(entries: &[(f64, String)], static_parts: &[&str]) -> String {
     let mut s = String::from(
         "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n<Collection>\n",
     );
@@ -305,6 +311,13 @@ pub fn pvd_text(entries: &[(f64, String)]) -> String {
             s,
             r#"<DataSet timestep="{t:?}" group="" part="0" file="{f}"/>"#
         );
+        for (k, g) in static_parts.iter().enumerate() {
+            let _ = writeln!(
+                s,
+                r#"<DataSet timestep="{t:?}" group="" part="{}" file="{g}"/>"#,
+                k + 1
+            );
+        }
     }
     s.push_str("</Collection>\n</VTKFile>\n");
     s

@@ -49,6 +49,12 @@ pub struct Checkpoint {
     pub initial: [f64; 2],
     /// VTK snapshots so far `(t, file)`.
     pub snapshots: Vec<(f64, String)>,
+    /// Flow slices so far `(t, file)` (`output.flow_slices`).
+    #[serde(default)]
+    pub flow_slices: Vec<(f64, String)>,
+    /// Whether the slice at the throat passage (`x_c >= 0`) was written.
+    #[serde(default)]
+    pub throat_slice: bool,
     /// Wall seconds spent before this checkpoint.
     pub wall_seconds: f64,
     /// Whether the run has ended.
@@ -128,6 +134,15 @@ pub fn run_scene(
         &opts.out_dir.join("scene.toml"),
         scene_to_toml(scene).as_bytes(),
     )?;
+    if scene.geometry.kind != crate::scene::GeometryKind::Unbounded {
+        let channel = crate::physics::build_channel(scene)?;
+        let nx = (16.0 * channel.length).ceil() as usize;
+        let nz = (4.0 * channel.depth).ceil() as usize;
+        output::write_atomic(
+            &opts.out_dir.join("walls.vtp"),
+            crate::display::walls_vtp_text(&channel, nx, nz, 16).as_bytes(),
+        )?;
+    }
     if !scene.geometry.profile.is_empty() {
         // The tabulated walls beside the results, for the record (the run reads the named file).
         let src = std::path::Path::new(&scene.geometry.profile);
@@ -164,6 +179,8 @@ pub fn run_scene(
         v_release: None,
         initial,
         snapshots: Vec::new(),
+        flow_slices: Vec::new(),
+        throat_slice: false,
         wall_seconds: 0.0,
         finished: false,
         stop_reason: String::new(),
@@ -451,12 +468,46 @@ fn drive(
             let ve = scene.output.vtk_every as u64;
             if ve > 0 && ((ck.next_row - 1).is_multiple_of(ve) || ck.finished) {
                 let file = format!("membrane_{:05}.vtp", ck.next_row - 1);
-                let txt = output::vtp_text(shape, y, &ubuf, &mem.tau1, &mem.tau2);
+                let txt = display_vtp(&scene, shape, y, &ubuf, &mem)?;
                 output::write_atomic(&dir.join(&file), txt.as_bytes())?;
                 ck.snapshots.push((row.t, file));
+                let walls: &[&str] = if dir.join("walls.vtp").exists() {
+                    &["walls.vtp"]
+                } else {
+                    &[]
+                };
                 output::write_atomic(
                     &dir.join("membrane.pvd"),
-                    output::pvd_text(&ck.snapshots).as_bytes(),
+                    output::pvd_text_with(&ck.snapshots, walls).as_bytes(),
+                )?;
+                if scene.output.flow_slices {
+                    flow_slice(
+                        &mut ck,
+                        &mut *model,
+                        &scene,
+                        y,
+                        row.t,
+                        row.x_c,
+                        &dir,
+                        &mut log,
+                    )?;
+                }
+            }
+            if scene.output.flow_slices
+                && ck.phase == Phase::Release
+                && !ck.throat_slice
+                && row.x_c >= 0.0
+            {
+                ck.throat_slice = true;
+                flow_slice(
+                    &mut ck,
+                    &mut *model,
+                    &scene,
+                    y,
+                    row.t,
+                    row.x_c,
+                    &dir,
+                    &mut log,
                 )?;
             }
             if let Some(b) = &bar {
@@ -554,6 +605,88 @@ fn drive(
         summary,
         plots,
     })
+}
+
+/// The membrane snapshot at the display degree `output.vtk_degree` (docs/outputs.md).
+fn display_vtp(
+    scene: &Scene,
+    shape: GridShape,
+    x: &[f64],
+    u: &[f64],
+    mem: &crate::model::MembraneData,
+) -> Result<String, DriverError> {
+    let p = scene.resolution.sh_degree as usize;
+    let q = (scene.output.vtk_degree as usize).max(p);
+    if q == p {
+        return Ok(output::vtp_text(shape, x, u, &mem.tau1, &mem.tau2));
+    }
+    let [x0, x1, x2] = crate::display::components(x);
+    let [u0, u1, u2] = crate::display::components(u);
+    let f = crate::display::upsample(p, q, &[&x0, &x1, &x2, &u0, &u1, &u2, &mem.tau1, &mem.tau2])?;
+    Ok(output::vtp_text(
+        GridShape::for_degree(q),
+        &crate::display::interleave(&f[0..3]),
+        &crate::display::interleave(&f[3..6]),
+        &f[6],
+        &f[7],
+    ))
+}
+
+/// A flow slice in the plane `z = z_c` around the capsule at grid positions `x`, as CSV and
+/// VTK (collected in `flow.pvd`); a model that cannot evaluate its flow off the membrane writes
+/// nothing and logs why once.
+#[allow(clippy::too_many_arguments)]
+fn flow_slice(
+    ck: &mut Checkpoint,
+    model: &mut dyn VelocityModel,
+    scene: &Scene,
+    x: &[f64],
+    t: f64,
+    x_c: f64,
+    dir: &Path,
+    log: &mut Log,
+) -> Result<(), DriverError> {
+    if scene.geometry.kind == crate::scene::GeometryKind::Unbounded {
+        return Ok(());
+    }
+    let channel = crate::physics::build_channel(scene)?;
+    let n = x.len() / 3;
+    let z_c = x.iter().skip(2).step_by(3).sum::<f64>() / n as f64;
+    let o = &scene.output;
+    let (mut slice, inside) =
+        crate::display::FlowSlice::grid(&channel, t, x_c, z_c, o.flow_half_length, o.flow_spacing);
+    let targets: Vec<[f64; 3]> = inside.iter().map(|&i| slice.points[i]).collect();
+    let mut vel = vec![[0.0; 3]; targets.len()];
+    if !model.flow_at(x, &targets, &mut vel)? {
+        if ck.flow_slices.is_empty() {
+            log.line("flow slices: this model does not evaluate its flow off the membrane");
+        }
+        return Ok(());
+    }
+    for (&i, v) in inside.iter().zip(&vel) {
+        slice.velocity[i] = *v;
+    }
+    std::fs::create_dir_all(dir.join("flow")).map_err(|e| DriverError::io(dir.join("flow"), e))?;
+    let k = ck.flow_slices.len();
+    let stem = format!("flow/slice_{k:05}");
+    output::write_atomic(
+        &dir.join(format!("{stem}.csv")),
+        slice.csv_text().as_bytes(),
+    )?;
+    output::write_atomic(
+        &dir.join(format!("{stem}.vts")),
+        slice.vts_text().as_bytes(),
+    )?;
+    ck.flow_slices.push((t, format!("{stem}.vts")));
+    output::write_atomic(
+        &dir.join("flow.pvd"),
+        output::pvd_text(&ck.flow_slices).as_bytes(),
+    )?;
+    log.line(&format!(
+        "flow slice {stem}.csv at t = {t:.3}, x_c = {x_c:.3} ({} points in the fluid)",
+        targets.len()
+    ));
+    Ok(())
 }
 
 fn unstable(ck: &Checkpoint, what: String, path: &Path) -> DriverError {

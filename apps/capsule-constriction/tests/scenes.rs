@@ -284,7 +284,7 @@ fn bending_law_key_defaults_to_linear_isotropic_and_rejects_unknown_laws() {
 
 /// Every key of the schema, written out: the resolved scene must state
 /// each one explicitly, whatever the preset and the fidelity.
-const SCENE_KEYS: [&str; 51] = [
+const SCENE_KEYS: [&str; 55] = [
     "base",
     "capsule.radius",
     "capsule.x",
@@ -314,7 +314,11 @@ const SCENE_KEYS: [&str; 51] = [
     "name",
     "output.checkpoint_every",
     "output.dt",
+    "output.flow_half_length",
+    "output.flow_slices",
+    "output.flow_spacing",
     "output.plots",
+    "output.vtk_degree",
     "output.vtk_every",
     "protocol.hold",
     "protocol.hold_max_time",

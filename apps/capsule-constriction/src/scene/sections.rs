@@ -149,6 +149,16 @@ pub struct OutputConfig {
     pub checkpoint_every: u32,
     /// Write PNG plots at the end.
     pub plots: bool,
+    /// SH degree at which VTK snapshots show the membrane (at least the run's own degree): the
+    /// coefficients are zero-padded, so the surface is the same, only drawn smoother.
+    pub vtk_degree: u32,
+    /// Write flow-field slices (plane `z = z_c` around the capsule) with the VTK snapshots and
+    /// when the centroid passes `x = 0`.
+    pub flow_slices: bool,
+    /// Grid spacing of a flow slice.
+    pub flow_spacing: f64,
+    /// Half length in `x` of a flow slice (it spans `x_c +- flow_half_length`).
+    pub flow_half_length: f64,
 }
 
 impl Default for OutputConfig {
@@ -163,6 +173,10 @@ impl Default for OutputConfig {
             vtk_every: 10,
             checkpoint_every: 5,
             plots: true,
+            vtk_degree: 32,
+            flow_slices: false,
+            flow_spacing: 0.1,
+            flow_half_length: 4.0,
         }
     }
 }

@@ -105,6 +105,31 @@ impl Scene {
         pos("protocol.hold_max_time", self.protocol.hold_max_time)?;
         pos("protocol.t_end", self.protocol.t_end)?;
         pos("output.dt", self.output.dt)?;
+        let o = &self.output;
+        if !(1..=128).contains(&o.vtk_degree) {
+            return Err(DriverError::invalid(
+                "output.vtk_degree",
+                o.vtk_degree,
+                "1 ..= 128",
+            ));
+        }
+        if !(o.flow_spacing.is_finite() && o.flow_spacing >= 0.01) {
+            return Err(DriverError::invalid(
+                "output.flow_spacing",
+                o.flow_spacing,
+                "a finite number >= 0.01",
+            ));
+        }
+        if !(o.flow_half_length.is_finite()
+            && o.flow_half_length > 0.0
+            && o.flow_half_length <= 0.5 * g.length.max(1.0))
+        {
+            return Err(DriverError::invalid(
+                "output.flow_half_length",
+                o.flow_half_length,
+                format!("(0, geometry.length / 2 = {}]", 0.5 * g.length),
+            ));
+        }
 
         // Flow and domain must agree.
         match (self.flow.kind, g.kind == GeometryKind::Unbounded) {
