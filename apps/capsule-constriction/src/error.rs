@@ -104,6 +104,24 @@ pub enum DriverError {
     /// `channel-geometry` refused the input or failed.
     #[error("channel-geometry: {0}")]
     Geometry(#[from] channel_geometry::GeometryError),
+    /// A point of a sweep whose scene does not resolve: the point's own error, unchanged.
+    #[error("sweep point {index} (`{label}`): {error}")]
+    SweepPoint {
+        /// Index of the point in the sweep.
+        index: usize,
+        /// The point's run directory name.
+        label: String,
+        /// What the scene machinery said.
+        error: Box<DriverError>,
+    },
+    /// A sweep file, sweep directory or sweep manifest that cannot be used.
+    #[error("sweep `{path}`: {reason}")]
+    Sweep {
+        /// The file or directory.
+        path: PathBuf,
+        /// Why.
+        reason: String,
+    },
     /// A scene asks for a model the linked libraries cannot provide yet.
     #[error("scene needs {what}, which is not available yet: {why}")]
     NotAvailable {

@@ -32,6 +32,7 @@ pub mod scene;
 pub mod shear_model;
 pub mod summary;
 pub mod surface;
+pub mod sweep;
 
 pub use error::DriverError;
 pub use model::VelocityModel;

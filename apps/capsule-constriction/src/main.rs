@@ -1,4 +1,5 @@
-//! Command-line driver: `run`, `presets`, `check`, `resume` (see `--help`).
+//! Command-line driver: `run`, `presets`, `check`, `resume`, `sweep`, `sweep-task`, `collect`
+//! (see `--help`).
 
 use anyhow::Context as _;
 use clap::{Parser, Subcommand};
@@ -11,6 +12,10 @@ use capsule_constriction::physics::build_model;
 use capsule_constriction::run::{RunOptions, read_checkpoint, resume_run, run_scene};
 use capsule_constriction::scene::{
     Fidelity, SCENE_PRESETS, Scene, SceneSource, load_scene, scene_keys, scene_to_toml,
+};
+use capsule_constriction::sweep::{
+    MANIFEST_FILE, Plan, SlurmOptions, SweepOptions, SweepReport, SweepSpec, child_args, collect,
+    emit_slurm, run_sweep, run_task, sbatch_text,
 };
 
 /// Elastic capsule carried by Stokes flow through a constricted microchannel.
@@ -66,6 +71,61 @@ enum Command {
         #[arg(long)]
         quiet: bool,
     },
+    /// Run a sweep: a base scene and lists or ranges of scene keys (docs/sweeps.md).
+    Sweep {
+        /// Sweep file (TOML).
+        file: PathBuf,
+        /// Runs at a time on this machine (each child gets cores / N rayon threads unless
+        /// RAYON_NUM_THREADS is set).
+        #[arg(long, default_value_t = 1)]
+        jobs: usize,
+        /// Sweep directory (default `sweeps/<sweep name>`).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Write a job-array script and the manifest instead of running (`slurm`).
+        #[arg(long, value_name = "KIND")]
+        emit: Option<EmitKind>,
+        /// Resolve and check every point, print the plan; write nothing.
+        #[arg(long)]
+        dry_run: bool,
+        /// Slurm: time limit of each task.
+        #[arg(long, default_value = "24:00:00")]
+        time: String,
+        /// Slurm: CPUs of each task.
+        #[arg(long, default_value_t = 2)]
+        cpus_per_task: usize,
+        /// Slurm: partition.
+        #[arg(long)]
+        partition: Option<String>,
+        /// Slurm: at most this many tasks at once.
+        #[arg(long)]
+        max_running: Option<usize>,
+        /// No progress bars (one line per event instead).
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Run, resume or skip point INDEX of a sweep manifest (one Slurm array task).
+    SweepTask {
+        /// The sweep's `sweep.json`.
+        manifest: PathBuf,
+        /// Point index.
+        index: usize,
+    },
+    /// Merge every run's summary.json under DIR into one CSV (docs/outputs.md).
+    Collect {
+        /// Sweep directory or any tree of run directories.
+        dir: PathBuf,
+        /// Output CSV (default DIR/summaries.csv; `-` for standard output).
+        #[arg(short = 'o', long)]
+        out: Option<PathBuf>,
+    },
+}
+
+/// What `sweep --emit` writes.
+#[derive(Clone, Copy, Debug, clap::ValueEnum)]
+enum EmitKind {
+    /// A Slurm job-array script `sweep.sbatch` plus the manifest.
+    Slurm,
 }
 
 fn default_out(scene: &Scene) -> PathBuf {
@@ -211,6 +271,108 @@ fn real_main() -> anyhow::Result<()> {
             let rep = resume_run(ck, model, &opts)?;
             print_report(&rep);
         }
+        Command::Sweep {
+            file,
+            jobs,
+            out,
+            emit,
+            dry_run,
+            time,
+            cpus_per_task,
+            partition,
+            max_running,
+            quiet,
+        } => {
+            let spec = SweepSpec::read(&file)?;
+            let dir = out.unwrap_or_else(|| PathBuf::from("sweeps").join(&spec.name));
+            let plan = Plan::new(spec, &dir)?;
+            let program = std::env::current_exe().context("locating this executable")?;
+            let slurm = SlurmOptions {
+                cpus_per_task,
+                time,
+                partition,
+                max_running,
+            };
+            println!(
+                "sweep `{}`: {} points in {} (varied: {})",
+                plan.spec.name,
+                plan.points.len(),
+                plan.dir.display(),
+                plan.varied.join(", ")
+            );
+            if dry_run {
+                let m = capsule_constriction::sweep::Manifest::from_plan(&plan);
+                for (rec, action) in m.points.iter().zip(plan.actions()) {
+                    let args = child_args(&plan.dir, m.fidelity.as_deref(), rec, action);
+                    println!(
+                        "{:>5} {:6} {}",
+                        rec.index,
+                        format!("{action:?}").to_lowercase(),
+                        args.join(" ")
+                    );
+                }
+                if emit.is_some() {
+                    print!(
+                        "\n{}",
+                        sbatch_text(
+                            &plan.spec.name,
+                            plan.points.len(),
+                            &plan.dir,
+                            &program,
+                            &slurm
+                        )
+                    );
+                }
+                println!("dry run: nothing written");
+                return Ok(());
+            }
+            if let Some(EmitKind::Slurm) = emit {
+                let script = emit_slurm(&plan, &program, &slurm)?;
+                println!(
+                    "wrote {} and {}",
+                    plan.dir.join(MANIFEST_FILE).display(),
+                    script.display()
+                );
+                println!("submit with: sbatch {}", script.display());
+                return Ok(());
+            }
+            let opts = SweepOptions {
+                program,
+                jobs,
+                progress: !quiet,
+            };
+            let rep = run_sweep(&plan, &opts)?;
+            print_sweep_report(&rep);
+            if !rep.failed.is_empty() {
+                // 1: the sweep ran, some points failed (recorded in sweep.json).
+                std::process::exit(1);
+            }
+        }
+        Command::SweepTask { manifest, index } => {
+            let program = std::env::current_exe().context("locating this executable")?;
+            let rep = run_task(&manifest, index, &program)?;
+            print_sweep_report(&rep);
+            if let Some(f) = rep.failed.first() {
+                std::process::exit(f.exit_code.filter(|&c| c != 0).unwrap_or(1));
+            }
+        }
+        Command::Collect { dir, out } => {
+            let table = collect(&dir)?;
+            let text = table.to_csv();
+            match out {
+                Some(p) if p.as_os_str() == "-" => print!("{text}"),
+                out => {
+                    let p = out.unwrap_or_else(|| dir.join("summaries.csv"));
+                    capsule_constriction::output::write_atomic(&p, text.as_bytes())?;
+                    println!(
+                        "{} runs, {} columns: {}",
+                        table.rows.len(),
+                        table.header.len(),
+                        p.display()
+                    );
+                }
+            }
+        }
     }
     Ok(())
 }
@@ -253,6 +415,29 @@ fn print_report(rep: &capsule_constriction::run::RunReport) {
                 .join(", ")
         );
     }
+}
+
+fn print_sweep_report(rep: &SweepReport) {
+    println!(
+        "{} points: {} skipped (finished before), {} run, {} resumed; {} done, {} failed",
+        rep.points,
+        rep.skipped,
+        rep.started,
+        rep.resumed,
+        rep.done,
+        rep.failed.len()
+    );
+    for f in &rep.failed {
+        println!(
+            "failed: {} (exit code {}): {}",
+            f.dir,
+            f.exit_code
+                .map(|c| c.to_string())
+                .unwrap_or_else(|| "-".into()),
+            f.last_line
+        );
+    }
+    println!("manifest: {}", rep.manifest.display());
 }
 
 fn main() -> ExitCode {
