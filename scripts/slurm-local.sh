@@ -104,12 +104,23 @@ cleanup() {
         say "leaving the daemons running (KEEP_SLURM=1)"
         return
     fi
+    local pids=()
     for f in "$STATE/slurmd.pid" "$STATE/slurmctld.pid"; do
-        [ -s "$f" ] && kill "$(cat "$f")" 2>/dev/null || true
+        [ -s "$f" ] && pids+=("$(cat "$f")")
     done
     if [ "$STARTED_MUNGE" = 1 ] && [ -s /run/munge/munged.pid ]; then
-        kill "$(cat /run/munge/munged.pid)" 2>/dev/null || true
+        pids+=("$(cat /run/munge/munged.pid)")
     fi
+    [ ${#pids[@]} -gt 0 ] || return 0
+    say "stopping the daemons this script started (pids ${pids[*]})"
+    kill "${pids[@]}" 2>/dev/null || true
+    # Wait (up to 10 s) until they are gone, so a following run starts from a clean state.
+    for _ in $(seq 100); do
+        alive=0
+        for p in "${pids[@]}"; do kill -0 "$p" 2>/dev/null && alive=1; done
+        [ "$alive" = 0 ] && break
+        sleep 0.1
+    done
 }
 trap cleanup EXIT
 
