@@ -159,6 +159,40 @@ fn last_line(path: &Path) -> String {
         .unwrap_or_default()
 }
 
+/// Where a running child is, from the last row its run has written to `timeseries.csv`
+/// (rows reach the file at each checkpoint): `phase t = .. x_c = ..`; else its log's last line.
+fn progress_message(dir: &Path) -> String {
+    use std::io::{Read as _, Seek as _, SeekFrom};
+    let from_series = || -> Option<String> {
+        let mut f = std::fs::File::open(dir.join("timeseries.csv")).ok()?;
+        let mut head = vec![0u8; 512];
+        let n = f.read(&mut head).ok()?;
+        let header = String::from_utf8_lossy(&head[..n])
+            .lines()
+            .next()?
+            .to_string();
+        let len = f.metadata().ok()?.len();
+        f.seek(SeekFrom::Start(len.saturating_sub(2048))).ok()?;
+        let mut tail = String::new();
+        f.read_to_string(&mut tail).ok()?;
+        let last = tail.lines().rev().find(|l| !l.trim().is_empty())?;
+        let cols: Vec<&str> = header.split(',').collect();
+        let vals: Vec<&str> = last.split(',').collect();
+        if vals.len() != cols.len() || last == header {
+            return None;
+        }
+        let get = |name: &str| cols.iter().position(|c| *c == name).map(|i| vals[i]);
+        let num = |name: &str| get(name).and_then(|v| v.parse::<f64>().ok());
+        Some(format!(
+            "{} t = {:.3} x_c = {:.3}",
+            get("phase")?,
+            num("t")?,
+            num("x_c")?
+        ))
+    };
+    from_series().unwrap_or_else(|| last_line(&dir.join("run.log")))
+}
+
 /// Status after a child ended: done only with exit code 0 and a finished `summary.json`.
 fn outcome(
     sweep_dir: &Path,
@@ -226,6 +260,8 @@ struct Running {
     child: Child,
     started: Instant,
     bar: ProgressBar,
+    /// Elapsed time at which the bar's message is next refreshed (once a second).
+    next_message: Duration,
 }
 
 /// Runs every point of `plan` that is not finished, `opts.jobs` children at a time; writes
@@ -323,6 +359,7 @@ pub fn run_sweep(plan: &Plan, opts: &SweepOptions) -> Result<SweepReport, Driver
                         child,
                         started: Instant::now(),
                         bar,
+                        next_message: Duration::ZERO,
                     });
                 }
                 Err(e) => {
@@ -357,10 +394,11 @@ pub fn run_sweep(plan: &Plan, opts: &SweepOptions) -> Result<SweepReport, Driver
                 .try_wait()
                 .map_err(|e| DriverError::io(&opts.program, e))?;
             let Some(st) = status else {
-                // Still running: its own log's last line as the message.
-                if !r.bar.is_hidden() {
+                // Still running: where it is, once a second.
+                if !r.bar.is_hidden() && r.started.elapsed() >= r.next_message {
                     r.bar
-                        .set_message(last_line(&plan.dir.join(&rec.dir).join("run.log")));
+                        .set_message(progress_message(&plan.dir.join(&rec.dir)));
+                    r.next_message += Duration::from_secs(1);
                 }
                 k += 1;
                 continue;
