@@ -427,6 +427,13 @@ fn print_sweep_report(rep: &SweepReport) {
         rep.done,
         rep.failed.len()
     );
+    if !rep.busy.is_empty() {
+        println!(
+            "{} points left alone: another process holds their point.lock (points {:?})",
+            rep.busy.len(),
+            rep.busy
+        );
+    }
     for f in &rep.failed {
         println!(
             "failed: {} (exit code {}): {}",

@@ -10,8 +10,8 @@ use capsule_constriction::physics::build_model;
 use capsule_constriction::run::{RunOptions, run_scene};
 use capsule_constriction::scene::{SceneSource, load_scene};
 use capsule_constriction::sweep::{
-    Action, Manifest, Plan, SlurmOptions, Status, SweepOptions, SweepSpec, collect, emit_slurm,
-    run_sweep, run_task,
+    Action, Manifest, POINT_LOCK, Plan, SlurmOptions, Status, SweepOptions, SweepSpec, collect,
+    emit_slurm, run_sweep, run_task,
 };
 
 const BIN: &str = env!("CARGO_BIN_EXE_capsule-constriction");
@@ -257,6 +257,26 @@ fn a_failing_point_is_recorded_and_the_sweep_exits_non_zero() {
     let line = bad.last_line.as_deref().unwrap_or("");
     assert!(line.starts_with("error: run went unstable"), "{line}");
     assert!(so.contains("1 done, 1 failed"), "{so}");
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+#[test]
+fn a_point_locked_by_another_process_is_left_alone() {
+    let d = tmpdir("busy");
+    let out = d.join("out");
+    let f = sweep_file(&d, "busy", "[vary]\nflow.ca = [0.1]\n");
+    let p = plan(&f, &out).unwrap();
+    let pdir = out.join(&p.points[0].dir);
+    std::fs::create_dir_all(&pdir).unwrap();
+    // Another runner of the point (a second sweep, a Slurm task, an orphaned child) holds it.
+    let held = std::fs::File::create(pdir.join(POINT_LOCK)).unwrap();
+    held.lock().unwrap();
+    let rep = run_sweep(&p, &opts(BIN)).unwrap();
+    assert_eq!((rep.children(), rep.busy.clone()), (0, vec![0]), "{rep:?}");
+    assert!(!pdir.join("scene.toml").exists());
+    drop(held);
+    let rep = run_sweep(&p, &opts(BIN)).unwrap();
+    assert_eq!((rep.started, rep.done), (1, 1), "{rep:?}");
     let _ = std::fs::remove_dir_all(&d);
 }
 

@@ -59,6 +59,8 @@ pub struct SweepReport {
     pub done: usize,
     /// Points that failed in this sweep.
     pub failed: Vec<Failure>,
+    /// Points left alone because another process holds their lock (`point.lock`).
+    pub busy: Vec<usize>,
 }
 
 impl SweepReport {
@@ -101,10 +103,10 @@ fn start_child(
     rec: &PointRecord,
     action: Action,
     rayon_threads: Option<usize>,
+    lock: PointLock,
 ) -> Result<Child, DriverError> {
     use std::io::Write as _;
     let dir = sweep_dir.join(&rec.dir);
-    std::fs::create_dir_all(&dir).map_err(|e| DriverError::io(&dir, e))?;
     let log_path = dir.join(CHILD_LOG);
     let mut log = std::fs::OpenOptions::new()
         .create(true)
@@ -121,14 +123,44 @@ fn start_child(
     );
     let err = log.try_clone().map_err(|e| DriverError::io(&log_path, e))?;
     let mut cmd = Command::new(program);
+    // The locked file is the child's standard input (it never reads it): the lock lives as
+    // long as the child, even if this process dies first.
     cmd.args(&args)
-        .stdin(Stdio::null())
+        .stdin(Stdio::from(lock.file))
         .stdout(Stdio::from(log))
         .stderr(Stdio::from(err));
     if let Some(n) = rayon_threads {
         cmd.env("RAYON_NUM_THREADS", n.to_string());
     }
     cmd.spawn().map_err(|e| DriverError::io(program, e))
+}
+
+/// File in each run directory whose exclusive lock marks the point as being worked on.
+pub const POINT_LOCK: &str = "point.lock";
+
+/// The exclusive lock of one point's run directory, held by whoever runs the point (and by its
+/// child, which inherits the file).
+struct PointLock {
+    file: std::fs::File,
+}
+
+/// Takes the lock of the run directory `dir` (created if missing); `None` when another process
+/// holds it (another sweep, a Slurm task, or an orphaned child still running the point).
+fn lock_point(dir: &Path) -> Result<Option<PointLock>, DriverError> {
+    std::fs::create_dir_all(dir).map_err(|e| DriverError::io(dir, e))?;
+    let path = dir.join(POINT_LOCK);
+    let file = std::fs::OpenOptions::new()
+        .create(true)
+        .truncate(false)
+        .read(true)
+        .write(true)
+        .open(&path)
+        .map_err(|e| DriverError::io(&path, e))?;
+    match file.try_lock() {
+        Ok(()) => Ok(Some(PointLock { file })),
+        Err(std::fs::TryLockError::WouldBlock) => Ok(None),
+        Err(std::fs::TryLockError::Error(e)) => Err(DriverError::io(&path, e)),
+    }
 }
 
 fn exit_code(st: &ExitStatus) -> Option<i32> {
@@ -325,6 +357,24 @@ pub fn run_sweep(plan: &Plan, opts: &SweepOptions) -> Result<SweepReport, Driver
             && let Some((index, action)) = queue.pop()
         {
             let rec = &manifest.points[index];
+            let Some(lock) = lock_point(&plan.dir.join(&rec.dir))? else {
+                say(format!(
+                    "busy    {}: another process is running it",
+                    rec.dir
+                ));
+                report.busy.push(index);
+                overall.inc(1);
+                continue;
+            };
+            // Decided again under the lock: another process may have finished it meanwhile.
+            let action = match action_for(&plan.dir.join(&rec.dir)) {
+                Action::Skip => {
+                    report.skipped += 1;
+                    overall.inc(1);
+                    continue;
+                }
+                _ => action,
+            };
             record_start(&manifest_path, index, action)?;
             match start_child(
                 &opts.program,
@@ -333,6 +383,7 @@ pub fn run_sweep(plan: &Plan, opts: &SweepOptions) -> Result<SweepReport, Driver
                 rec,
                 action,
                 rayon_threads,
+                lock,
             ) {
                 Ok(child) => {
                     match action {
@@ -462,6 +513,10 @@ pub fn run_task(
         points: 1,
         ..SweepReport::default()
     };
+    let Some(lock) = lock_point(&sweep_dir.join(&rec.dir))? else {
+        report.busy.push(index);
+        return Ok(report);
+    };
     let action = action_for(&sweep_dir.join(&rec.dir));
     if action == Action::Skip {
         report.skipped = 1;
@@ -477,6 +532,7 @@ pub fn run_task(
         rec,
         action,
         None,
+        lock,
     )?;
     match action {
         Action::Resume => report.resumed = 1,

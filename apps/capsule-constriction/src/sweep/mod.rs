@@ -26,7 +26,8 @@ mod spec;
 
 pub use collect::{Table, collect, json_leaves};
 pub use exec::{
-    CHILD_LOG, Failure, SweepOptions, SweepReport, child_args, run_sweep, run_task, write_manifest,
+    CHILD_LOG, Failure, POINT_LOCK, SweepOptions, SweepReport, child_args, run_sweep, run_task,
+    write_manifest,
 };
 pub use manifest::{
     MANIFEST_FILE, MANIFEST_VERSION, Manifest, PointRecord, ProgramInfo, Status, utc_iso,
