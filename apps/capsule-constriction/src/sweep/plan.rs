@@ -51,12 +51,16 @@ pub struct Plan {
 }
 
 /// A short, path-safe form of a value for a directory name: numbers with at most 6
-/// significant digits, strings with every character outside `[A-Za-z0-9._-]` replaced by `-`.
+/// significant digits (exponent form below 1e-4 and from 1e6 in magnitude), strings with every character outside `[A-Za-z0-9._-]` replaced by `-`.
 pub fn short_value(v: &toml::Value) -> String {
     let raw = match v {
         toml::Value::Float(f) => {
             let r: f64 = format!("{f:.5e}").parse().unwrap_or(*f);
-            format!("{r}")
+            if r != 0.0 && !(1e-4..1e6).contains(&r.abs()) {
+                format!("{r:e}")
+            } else {
+                format!("{r}")
+            }
         }
         toml::Value::String(s) => s.clone(),
         other => other.to_string(),
@@ -245,5 +249,25 @@ impl Plan {
             .iter()
             .map(|p| action_for(&self.dir.join(&p.dir)))
             .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn directory_names_are_short_and_path_safe() {
+        assert_eq!(short_value(&toml::Value::Float(0.1)), "0.1");
+        assert_eq!(short_value(&toml::Value::Float(1.0 / 3.0)), "0.333333");
+        assert_eq!(short_value(&toml::Value::Float(1e-14)), "1e-14");
+        assert_eq!(short_value(&toml::Value::Float(-2.5e7)), "-2.5e7");
+        assert_eq!(short_value(&toml::Value::Integer(8)), "8");
+        assert_eq!(short_value(&toml::Value::String("a b/c".into())), "a-b-c");
+        assert_eq!(scene_label("/x/y/my scene.toml"), "my-scene");
+        let v = [("flow.ca".to_string(), toml::Value::Float(0.1))];
+        assert_eq!(dir_name(3, 4, None, &v), "0003-flow.ca=0.1");
+        assert_eq!(dir_name(12, 4, Some("S6"), &v), "0012-S6_flow.ca=0.1");
+        assert_eq!(dir_name(0, 4, None, &[]), "0000");
     }
 }
