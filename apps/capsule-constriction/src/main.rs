@@ -343,6 +343,10 @@ fn real_main() -> anyhow::Result<()> {
             };
             let rep = run_sweep(&plan, &opts)?;
             print_sweep_report(&rep);
+            println!(
+                "merge the summaries: capsule-constriction collect {}",
+                plan.dir.display()
+            );
             if !rep.failed.is_empty() {
                 // 1: the sweep ran, some points failed (recorded in sweep.json).
                 std::process::exit(1);
