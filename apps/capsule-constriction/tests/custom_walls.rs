@@ -174,3 +174,16 @@ fn tabulated_profile_errors_name_the_key() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn set_base_selects_the_base_preset() {
+    // `--set base=S6` on the S4 preset gives S6's geometry (L = 30, l = 6), as `base = "S6"`
+    // in a file does.
+    let s = preset("S4", &["base=S6"]).unwrap();
+    assert_eq!(
+        (s.geometry.length, s.geometry.constriction_length),
+        (30.0, 6.0)
+    );
+    assert_eq!(s.capsule.x, -9.0);
+    assert_eq!(invalid_key(preset("S4", &["base=S5"])), "base");
+}

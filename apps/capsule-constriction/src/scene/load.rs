@@ -68,6 +68,18 @@ pub fn load_scene(
             (base, t)
         }
     };
+    // `--set base=NAME` picks the base preset like `base = "NAME"` in the file (the last wins).
+    let mut base_name = base_name;
+    for text in overrides {
+        if let Ok((key, value)) = parse_override(text)
+            && key == "base"
+        {
+            base_name = match value {
+                toml::Value::String(v) => v,
+                other => other.to_string(),
+            };
+        }
+    }
     let base = SceneFile::preset(&base_name).ok_or_else(|| {
         DriverError::invalid(
             "base",
