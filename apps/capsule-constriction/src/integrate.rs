@@ -19,6 +19,21 @@
 //! steps smooth at the stability limit of stiff problems instead of oscillating).
 //! Non-finite stage values count as a rejection with `h /= 4`; a step below `dt_min` is a
 //! failure reported to the caller.
+//!
+//! **Dense output.** After an accepted step, [`Stepper::dense`] gives the step's continuous
+//! extension: the cubic Hermite interpolant through `(t_n, y_n, k1)` and `(t_n + h, y_{n+1}, k4)`,
+//! `theta = (t - t_n)/h`,
+//!
+//! ```text
+//! y(theta) = (2 theta^3 - 3 theta^2 + 1) y_n + (theta^3 - 2 theta^2 + theta) h k1
+//!          + (3 theta^2 - 2 theta^3) y_{n+1} + (theta^3 - theta^2) h k4
+//! ```
+//!
+//! free with first-same-as-last (`k1`, `k4` are the step's own stages). Its error inside the step
+//! is `O(h^4)` (the Hermite remainder `h^4 theta^2 (1 - theta)^2 y''''/24` plus the `O(h^4)` local
+//! error of `y_{n+1}`), the same order as the step's local error: a third-order continuous
+//! extension (measured in the tests). Other integrators provide theirs through
+//! [`DenseOutput`].
 
 use serde::{Deserialize, Serialize};
 
@@ -105,6 +120,55 @@ pub struct Stepper {
     k: [Vec<f64>; 4],
     ytmp: Vec<f64>,
     ynew: Vec<f64>,
+    /// State at the start of the last accepted step.
+    yprev: Vec<f64>,
+    /// `(t_n, t_n + h)` of the last accepted step, while its stages are still in `k`.
+    last: Option<(f64, f64)>,
+}
+
+/// The continuous extension of one accepted step: the state at any time inside it.
+pub trait DenseOutput {
+    /// `(t_start, t_end)` of the step.
+    fn span(&self) -> (f64, f64);
+    /// Writes the interpolated state at `t` (inside [`DenseOutput::span`]) into `out`.
+    fn state_at_into(&self, t: f64, out: &mut [f64]);
+}
+
+/// Cubic Hermite interpolant of one step from its end points and end derivatives (see the
+/// module docs); any one-step method with derivatives at both ends can provide it.
+#[derive(Clone, Copy, Debug)]
+pub struct HermiteStep<'a> {
+    /// Start time.
+    pub t0: f64,
+    /// End time.
+    pub t1: f64,
+    /// State at `t0`.
+    pub y0: &'a [f64],
+    /// State at `t1`.
+    pub y1: &'a [f64],
+    /// Derivative at `t0`.
+    pub f0: &'a [f64],
+    /// Derivative at `t1`.
+    pub f1: &'a [f64],
+}
+
+impl DenseOutput for HermiteStep<'_> {
+    fn span(&self) -> (f64, f64) {
+        (self.t0, self.t1)
+    }
+
+    fn state_at_into(&self, t: f64, out: &mut [f64]) {
+        let h = self.t1 - self.t0;
+        let th = if h > 0.0 { (t - self.t0) / h } else { 1.0 };
+        let (t2, t3) = (th * th, th * th * th);
+        let h00 = 2.0 * t3 - 3.0 * t2 + 1.0;
+        let h10 = (t3 - 2.0 * t2 + th) * h;
+        let h01 = 3.0 * t2 - 2.0 * t3;
+        let h11 = (t3 - t2) * h;
+        for (i, o) in out.iter_mut().enumerate() {
+            *o = h00 * self.y0[i] + h10 * self.f0[i] + h01 * self.y1[i] + h11 * self.f1[i];
+        }
+    }
 }
 
 /// Right-hand side: `f(t, y, dy/dt out, is_first_stage)`.
@@ -140,7 +204,22 @@ impl Stepper {
             k: [vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]],
             ytmp: vec![0.0; n],
             ynew: vec![0.0; n],
+            yprev: vec![0.0; n],
+            last: None,
         }
+    }
+
+    /// The continuous extension of the last accepted step, `None` before the first one or
+    /// after a failed step. `y` is the current state (the step's end point).
+    pub fn dense<'a>(&'a self, y: &'a [f64]) -> Option<HermiteStep<'a>> {
+        self.last.map(|(t0, t1)| HermiteStep {
+            t0,
+            t1,
+            y0: &self.yprev,
+            y1: y,
+            f0: &self.k[0],
+            f1: &self.k[3],
+        })
     }
 
     /// Takes one accepted step, not beyond `t_limit` (the step is shortened to land on it,
@@ -157,6 +236,7 @@ impl Stepper {
     ) -> Result<Result<f64, StepFailure>, DriverError> {
         let n = y.len();
         let cfg = self.cfg;
+        self.last = None;
         let mut cause = String::from("error control");
         loop {
             let mut h = st.h.clamp(cfg.dt_min, cfg.dt_max);
@@ -215,12 +295,14 @@ impl Stepper {
                 f64::NAN
             };
             if err.is_finite() && err <= 1.0 {
+                self.yprev.copy_from_slice(y);
                 y.copy_from_slice(&self.ynew);
                 match &mut st.fsal {
                     Some(f) => f.copy_from_slice(&self.k[3]),
                     None => st.fsal = Some(self.k[3].clone()),
                 }
                 st.t = if landing { t_limit } else { t + h };
+                self.last = Some((t, st.t));
                 st.accepted += 1;
                 st.h_min_used = st.h_min_used.min(h);
                 st.h_max_used = st.h_max_used.max(h);
@@ -294,6 +376,81 @@ mod tests {
         let (ea, eb) = ((a - exact).abs(), (b - exact).abs());
         assert!(ea < 1e-3 && eb < 1e-5, "{ea} {eb}");
         assert!(ea / eb > 10.0, "{ea} {eb}");
+    }
+
+    /// Largest error of the dense output over one step of size `h` of `y' = y`, `y(0) = 1`
+    /// (exact `e^t`), sampled at `theta = 0.1, 0.2, ..., 0.9`.
+    fn dense_error(h: f64) -> f64 {
+        let cfg = StepperConfig {
+            tol: 1e300,
+            dt_min: h,
+            dt_max: h,
+            norm_scale: 1.0,
+        };
+        let mut s = Stepper::new(cfg, 1);
+        let mut st = StepperState::new(0.0, h);
+        let mut y = vec![1.0];
+        let mut f = |_t: f64, y: &[f64], o: &mut [f64], _f: bool| -> Result<(), DriverError> {
+            o[0] = y[0];
+            Ok(())
+        };
+        s.step(&mut st, &mut y, 1e300, &mut f, false)
+            .unwrap()
+            .unwrap();
+        let d = s.dense(&y).unwrap();
+        assert_eq!(d.span(), (0.0, h));
+        let mut out = [0.0];
+        (1..10)
+            .map(|j| {
+                let t = h * j as f64 / 10.0;
+                d.state_at_into(t, &mut out);
+                (out[0] - t.exp()).abs()
+            })
+            .fold(0.0, f64::max)
+    }
+
+    #[test]
+    fn dense_output_is_fourth_order_inside_a_step() {
+        // One step from the exact value: interpolant error = Hermite remainder (h^4/384 at
+        // theta = 1/2 for y'''' = e^t) plus the step's local error, both O(h^4), so halving
+        // h divides the error by ~16. Measured: 1.10e-3, 6.70e-5, 4.13e-6, 2.57e-7 for h = 0.4 .. 0.05
+        // (ratios 16.4, 16.2, 16.1);
+        // require the observed order in [3.7, 4.3] (the leading term dominates by 1e2 at
+        // these h, so the order is within a few percent of 4).
+        let hs = [0.4, 0.2, 0.1, 0.05];
+        let e: Vec<f64> = hs.iter().map(|&h| dense_error(h)).collect();
+        for w in e.windows(2) {
+            let order = (w[0] / w[1]).log2();
+            assert!((3.7..=4.3).contains(&order), "errors {e:?}, order {order}");
+        }
+        // End points are reproduced (round-off of a 4-term sum).
+        let cfg = StepperConfig {
+            tol: 1e300,
+            dt_min: 0.1,
+            dt_max: 0.1,
+            norm_scale: 1.0,
+        };
+        let mut s = Stepper::new(cfg, 1);
+        let mut st = StepperState::new(0.0, 0.1);
+        let mut y = vec![1.0];
+        let mut f = |_t: f64, y: &[f64], o: &mut [f64], _f: bool| -> Result<(), DriverError> {
+            o[0] = -y[0];
+            Ok(())
+        };
+        s.step(&mut st, &mut y, 1e300, &mut f, false)
+            .unwrap()
+            .unwrap();
+        let d = s.dense(&y).unwrap();
+        let mut out = [0.0];
+        d.state_at_into(0.0, &mut out);
+        assert!((out[0] - 1.0).abs() < 4.0 * f64::EPSILON, "{}", out[0]);
+        d.state_at_into(0.1, &mut out);
+        assert!(
+            (out[0] - y[0]).abs() < 4.0 * f64::EPSILON,
+            "{} {}",
+            out[0],
+            y[0]
+        );
     }
 
     #[test]

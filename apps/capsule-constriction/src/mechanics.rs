@@ -232,6 +232,54 @@ impl CapsuleMechanics {
         })
     }
 
+    /// Volume centroid of the spectral surface at grid positions `x`.
+    pub fn centroid(&mut self, x: &[f64]) -> Result<[f64; 3], DriverError> {
+        self.set_shape(x)?;
+        let [cx, cy, cz] = &self.coef;
+        let surf = membrane_sh::Surface::new(&self.plan, cx, cy, cz).map_err(DriverError::from)?;
+        let view = SurfaceView::new(&self.positions, surf.normal(), surf.area_weights())
+            .map_err(DriverError::from)?;
+        view.centroid().map_err(DriverError::from)
+    }
+
+    /// Sections of the spectral surface at `x` with the planes `z = 0` (points `(x, y)`),
+    /// `y = 0` (points `(x, z)`) and `x = x0` (points `(y, z)`): the `z = z0` section of
+    /// capsule-diagnostics applied to the surface with its coordinates permuted, `6p` points
+    /// (at least 32) as for the row's section. A plane that misses the surface gives no points.
+    pub fn plane_sections(
+        &mut self,
+        x: &[f64],
+        x0: f64,
+    ) -> Result<[Vec<[f64; 2]>; 3], DriverError> {
+        self.set_shape(x)?;
+        let [cx, cy, cz] = &self.coef;
+        let p = self.plan.degree();
+        let scratch = std::cell::RefCell::new(self.plan.make_scratch());
+        let plan = &self.plan;
+        let eval = |t: f64, ph: f64| -> [f64; 3] {
+            let mut s = scratch.borrow_mut();
+            let mut r = [f64::NAN; 3];
+            for (k, c) in [cx, cy, cz].iter().enumerate() {
+                r[k] = plan.evaluate(c, t, ph, &mut s).unwrap_or(f64::NAN);
+            }
+            r
+        };
+        let (n, m) = ((6 * p).max(32), (3 * p).max(16));
+        let cut = |perm: [usize; 3], level: f64| {
+            capsule_diagnostics::z_section(
+                |t, ph| {
+                    let r = eval(t, ph);
+                    [r[perm[0]], r[perm[1]], r[perm[2]]]
+                },
+                level,
+                n,
+                m,
+            )
+            .unwrap_or_default()
+        };
+        Ok([cut([0, 1, 2], 0.0), cut([0, 2, 1], 0.0), cut([1, 2, 0], x0)])
+    }
+
     /// Log lines on the switches made.
     pub fn describe(&self) -> Vec<String> {
         vec![
@@ -281,6 +329,16 @@ macro_rules! spectral_state_methods {
             u: &[f64],
         ) -> Result<Option<SpectralDiag>, DriverError> {
             self.mech.spectral_diag(x, u).map(Some)
+        }
+        fn centroid(&mut self, x: &[f64]) -> Result<Option<[f64; 3]>, DriverError> {
+            self.mech.centroid(x).map(Some)
+        }
+        fn plane_sections(
+            &mut self,
+            x: &[f64],
+            x0: f64,
+        ) -> Result<Option<[Vec<[f64; 2]>; 3]>, DriverError> {
+            self.mech.plane_sections(x, x0).map(Some)
         }
     };
 }

@@ -110,6 +110,23 @@ pub trait VelocityModel: Send {
         Ok(None)
     }
 
+    /// Volume centroid of the surface at grid positions `x` from the model's own surface
+    /// representation (`None`: the driver's triangulation centroid is used).
+    fn centroid(&mut self, _x: &[f64]) -> Result<Option<[f64; 3]>, DriverError> {
+        Ok(None)
+    }
+
+    /// Section curves of the surface at `x` with the planes `z = 0` (points `(x, y)`), `y = 0`
+    /// (points `(x, z)`) and `x = x0` (points `(y, z)`), each a closed curve sampled in order
+    /// (empty when the plane misses the surface). `None`: the model has no continuous surface.
+    fn plane_sections(
+        &mut self,
+        _x: &[f64],
+        _x0: f64,
+    ) -> Result<Option<[Vec<[f64; 2]>; 3]>, DriverError> {
+        Ok(None)
+    }
+
     /// Lines for the log: what this model computes and which switches it made.
     fn describe(&self) -> Vec<String>;
 

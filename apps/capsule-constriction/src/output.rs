@@ -117,6 +117,23 @@ pub struct Row {
     pub dt: f64,
 }
 
+/// Names of the section planes in `sections/section_*.csv`, in the order of
+/// [`crate::model::VelocityModel::plane_sections`], with the names of their two coordinates.
+pub const SECTION_PLANES: [(&str, &str, &str); 3] =
+    [("z0", "x", "y"), ("y0", "x", "z"), ("xc", "y", "z")];
+
+/// `sections/section_*.csv`: a `# t=..., x_c=...` line, the header `plane,u,v`, then the points
+/// of each plane's curve in order (`u, v` the plane's coordinates of [`SECTION_PLANES`]).
+pub fn sections_csv(t: f64, x_c: f64, curves: &[Vec<[f64; 2]>; 3]) -> String {
+    let mut s = format!("# t={t}, x_c={x_c}\nplane,u,v\n");
+    for ((name, _, _), c) in SECTION_PLANES.iter().zip(curves) {
+        for p in c {
+            let _ = writeln!(s, "{name},{},{}", fmt_f(p[0]), fmt_f(p[1]));
+        }
+    }
+    s
+}
+
 /// Column names of `timeseries.csv` in order, and whether shear scenes only.
 pub const COLUMNS: [(&str, bool); 25] = [
     ("t", false),

@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use crate::error::DriverError;
-use crate::integrate::{StepFailure, Stepper, StepperConfig, StepperState};
+use crate::integrate::{DenseOutput, StepFailure, Stepper, StepperConfig, StepperState};
 use crate::model::VelocityModel;
 use crate::output::{self, Phase, Row};
 use crate::scene::{FlowKind, Scene, scene_to_toml};
@@ -55,6 +55,9 @@ pub struct Checkpoint {
     pub finished: bool,
     /// Why it ended.
     pub stop_reason: String,
+    /// Bookkeeping of the rows by centroid position (release phase; `None` before it).
+    #[serde(default)]
+    pub x_rows: Option<XRows>,
 }
 
 /// How to run.
@@ -161,6 +164,7 @@ pub fn run_scene(
         wall_seconds: 0.0,
         finished: false,
         stop_reason: String::new(),
+        x_rows: None,
     };
     let _ = std::fs::remove_file(opts.out_dir.join("run.log"));
     drive(ck, model, opts, false)
@@ -280,88 +284,169 @@ fn drive(
     };
 
     let mut rows_this_session = 0u64;
+    // Positions of the cross-sections, in the order the capsule reaches them.
+    let mut section_x = scene.output.sections.clone();
+    section_x.sort_by(f64::total_cmp);
+    section_x.dedup();
+    let dx_out = scene.output.dx;
+    let mut gbuf = vec![0.0; n];
+    let mut sbuf = vec![0.0; ns];
+    // Centroid x of the current state during the release phase (`None` until known).
+    let mut x_now: Option<f64> = None;
     while !ck.finished {
+        // After the release the rows follow x_c (the dense output), before it the time.
+        let by_x = ck.phase == Phase::Release && !ck.rows.is_empty();
         let t_row = ck.next_row as f64 * dt_out;
-        if ck.stepper.t >= t_row {
-            // ---- output row at t_row
+        let mut requests: Vec<Request> = Vec::new();
+        if !by_x && ck.stepper.t >= t_row {
             model.to_grid(&ck.state, &mut xbuf)?;
-            let y = &xbuf;
-            let m = surface::mesh_measures(shape, y);
-            model.velocity(ck.stepper.t, y, &mut ubuf, false)?;
-            let mem = model.membrane(y)?;
-            let spec = model.spectral_diagnostics(y, &ubuf)?;
-            let mut v_cap = weighted_mean_x(&m.point_area, &ubuf);
-            let mut area = mem.area.unwrap_or(m.area);
-            let mut volume = mem.volume.unwrap_or(m.volume);
-            let mut centroid = m.centroid;
-            let (td, incl) = if shear {
-                surface::inertia_taylor_xy(&m)
-            } else {
-                (f64::NAN, f64::NAN)
-            };
-            let (mut td, mut incl) = (td, incl);
-            let sec0 = surface::section_z(shape, y, m.centroid[2]);
-            let mut sec = (sec0.perimeter, sec0.area, sec0.taylor);
-            if let Some(sd) = &spec {
-                v_cap = sd.centroid_velocity[0];
-                area = sd.area;
-                volume = sd.volume;
-                centroid = sd.centroid;
-                if shear {
-                    td = sd.taylor_d;
-                    incl = sd.incl_deg;
-                }
-                if let Some(s) = sd.section {
-                    sec = s;
-                }
-            }
-            let (mut tau_maj, mut tau_iso) = (f64::MIN, f64::MIN);
-            for (a, b) in mem.tau1.iter().zip(&mem.tau2) {
-                tau_maj = tau_maj.max(a.max(*b));
-                tau_iso = tau_iso.max(0.5 * (a + b));
-            }
-            if let Some([m, i]) = mem.surface_tension_max {
-                (tau_maj, tau_iso) = (m, i);
-            }
-            // Max/min radius on the continuous z = z_c section; the node-sampled estimate is
-            // the fallback of models without spectral geometry.
-            let tdr = match (&spec, shear) {
-                (_, false) => f64::NAN,
-                (Some(sd), true) => sd.taylor_d_radius,
-                (None, true) => surface::radius_taylor_xy(shape, y, centroid),
-            };
-            let a_ref = 4.0 * std::f64::consts::PI * scene.capsule.radius.powi(2);
-            let a0 = ck.steady.as_ref().map(|s| s.area).unwrap_or(ck.initial[0]);
-            let row = Row {
+            requests.push(Request {
                 t: ck.stepper.t,
-                phase: ck.phase,
-                x_c: centroid[0],
-                y_c: centroid[1],
-                z_c: centroid[2],
-                v_cap,
-                v_cap_rel: ck.v_release.map(|v| v_cap / v).unwrap_or(1.0),
-                phi_v: model
-                    .mean_flow_velocity(centroid[0])
-                    .map(|vf| v_cap / vf)
-                    .unwrap_or(f64::NAN),
-                area,
-                area_ratio_ref: area / a_ref,
-                area_ratio_ss: area / a0,
-                volume,
-                taylor_xy: sec.2,
-                perimeter_xy: sec.0,
-                area_xy: sec.1,
-                eps_wall: model.wall_distance(y).unwrap_or(f64::NAN),
-                tau_maj,
-                tau_iso,
-                energy_shear: mem.energy_shear,
-                energy_bending: mem.energy_bending,
-                taylor_d: td,
-                incl_deg: incl,
-                taylor_d_radius: tdr,
-                steps: ck.stepper.accepted,
-                dt: ck.stepper.h,
+                grid: xbuf.clone(),
+                row: true,
+                section: None,
+            });
+        } else {
+            if by_x && ck.x_rows.is_none() {
+                // Entering the release: the next row is at the first multiple of dx beyond the
+                // current centroid, the next section the first position beyond it.
+                let x = centroid_x(&mut *model, shape, &ck.state, &mut xbuf)?;
+                ck.x_rows = Some(XRows {
+                    next: (x / dx_out).floor() as i64 + 1,
+                    next_section: section_x.iter().filter(|&&s| s <= x).count(),
+                });
+                x_now = Some(x);
+            }
+            for e in model.drain_events() {
+                log.line(&format!("t = {:.4}: {e}", ck.stepper.t));
+            }
+            // ---- one step towards t_row (hold), or freely up to t_end (release)
+            let t_limit = if by_x {
+                scene.protocol.t_end.max(ck.stepper.t)
+            } else {
+                t_row
             };
+            let hold = ck.phase == Phase::Hold;
+            let refresh_k1 = global_every > 1 && ck.stepper.accepted.is_multiple_of(global_every);
+            let mut rhs =
+                |t: f64, s: &[f64], out: &mut [f64], first: bool| -> Result<(), DriverError> {
+                    let refresh = global_every == 1 || first;
+                    model.to_grid(s, &mut xbuf)?;
+                    model.velocity(t, &xbuf, &mut ubuf, refresh)?;
+                    if hold {
+                        // The streamwise velocity of the volume centroid (crate::hold).
+                        hold_frame.hold_streamwise(&xbuf, &mut ubuf)?;
+                    }
+                    model.to_state(&ubuf, out)
+                };
+            let res = stepper.step(
+                &mut ck.stepper,
+                &mut ck.state,
+                t_limit,
+                &mut rhs,
+                refresh_k1,
+            )?;
+            if let Err(StepFailure::StepTooSmall { t, h, cause }) = res {
+                write_series(&ck)?;
+                return Err(DriverError::Unstable {
+                    t,
+                    step: ck.stepper.accepted,
+                    what: format!(
+                        "the step size fell to {h:.3e} < resolution.dt_min = {} ({cause})",
+                        cfg.dt_min
+                    ),
+                    checkpoint: ckpt_path.display().to_string(),
+                    advice: "lower resolution.sh_degree or raise flow.ca (explicit stepping is \
+                             limited by the stiffest membrane mode), raise resolution.dealias, or \
+                             resume from the checkpoint with a smaller resolution.rtol"
+                        .into(),
+                });
+            }
+            if by_x {
+                // ---- rows and sections at the crossings of this step (dense output)
+                let x0_step = match x_now {
+                    Some(x) => x,
+                    None => {
+                        // Resumed: the step's start is not stored; its interpolant gives it.
+                        let d = stepper
+                            .dense(&ck.state)
+                            .ok_or_else(|| unstable(&ck, "no dense output".into(), &ckpt_path))?;
+                        d.state_at_into(d.span().0, &mut sbuf);
+                        centroid_x(&mut *model, shape, &sbuf, &mut gbuf)?
+                    }
+                };
+                let x1 = centroid_x(&mut *model, shape, &ck.state, &mut xbuf)?;
+                let Some(xr) = ck.x_rows.as_mut() else {
+                    return Err(unstable(&ck, "lost the row bookkeeping".into(), &ckpt_path));
+                };
+                let dense = stepper.dense(&ck.state);
+                loop {
+                    let x_row = xr.next as f64 * dx_out;
+                    let x_sec = section_x.get(xr.next_section).copied();
+                    let target = x_sec.map_or(x_row, |s| s.min(x_row));
+                    if target > x1 {
+                        break;
+                    }
+                    let Some(d) = dense.as_ref() else { break };
+                    let t = crossing(
+                        d,
+                        x0_step - target,
+                        x1 - target,
+                        target,
+                        &mut *model,
+                        shape,
+                        &mut sbuf,
+                        &mut gbuf,
+                    )?;
+                    d.state_at_into(t, &mut sbuf);
+                    model.to_grid(&sbuf, &mut gbuf)?;
+                    let row = target == x_row;
+                    let section = (x_sec == Some(target)).then_some(target);
+                    if row {
+                        xr.next += 1;
+                    }
+                    if section.is_some() {
+                        xr.next_section += 1;
+                    }
+                    requests.push(Request {
+                        t,
+                        grid: gbuf.clone(),
+                        row,
+                        section,
+                    });
+                }
+                x_now = Some(x1);
+                if ck.stepper.t >= scene.protocol.t_end {
+                    model.to_grid(&ck.state, &mut xbuf)?;
+                    requests.push(Request {
+                        t: ck.stepper.t,
+                        grid: xbuf.clone(),
+                        row: true,
+                        section: None,
+                    });
+                }
+            }
+        }
+
+        let mut save_now = false;
+        let mut stop_now = false;
+        for req in requests {
+            if ck.finished {
+                break;
+            }
+            let y = &req.grid;
+            if let Some(xs) = req.section {
+                let files = write_sections(&dir, &mut *model, shape, y, req.t, xs, &mut ubuf)?;
+                log.line(&format!(
+                    "cross-sections at x_c = {xs} (t = {:.4}): {files}",
+                    req.t
+                ));
+            }
+            if !req.row {
+                continue;
+            }
+            // ---- output row at req.t
+            let (row, mem) = compute_row(&ck, &mut *model, shape, req.t, y, &mut ubuf)?;
             if !(row.area.is_finite() && row.volume.is_finite() && row.x_c.is_finite()) {
                 return Err(unstable(&ck, "non-finite geometry".into(), &ckpt_path));
             }
@@ -426,7 +511,7 @@ fn drive(
                 }
                 Phase::Shear => {}
             }
-            if !ck.finished && ck.stepper.t >= scene.protocol.t_end {
+            if !ck.finished && row.t >= scene.protocol.t_end {
                 ck.finished = true;
                 ck.stop_reason = if shear {
                     format!("t_end = {} reached", scene.protocol.t_end)
@@ -441,7 +526,7 @@ fn drive(
                 }
             }
 
-            // ---- snapshots, checkpoints
+            // ---- snapshots
             let ve = scene.output.vtk_every as u64;
             if ve > 0 && ((ck.next_row - 1).is_multiple_of(ve) || ck.finished) {
                 let file = format!("membrane_{:05}.vtp", ck.next_row - 1);
@@ -466,53 +551,21 @@ fn drive(
                 ));
             }
             let ce = scene.output.checkpoint_every as u64;
-            let stop_now = opts.stop_after_rows == Some(rows_this_session);
-            if ck.finished || stop_now || (ce > 0 && (ck.next_row - 1).is_multiple_of(ce)) {
-                write_series(&ck)?;
-                save(&mut ck, &*model)?;
-            }
-            if stop_now && !ck.finished {
-                log.line(&format!(
-                    "stopped after {rows_this_session} rows (checkpoint kept)"
-                ));
-                break;
-            }
-            continue;
+            let stop = opts.stop_after_rows == Some(rows_this_session);
+            stop_now |= stop;
+            save_now |= ck.finished || stop || (ce > 0 && (ck.next_row - 1).is_multiple_of(ce));
         }
-
-        for e in model.drain_events() {
-            log.line(&format!("t = {:.4}: {e}", ck.stepper.t));
-        }
-        // ---- one step towards t_row
-        let hold = ck.phase == Phase::Hold;
-        let refresh_k1 = global_every > 1 && ck.stepper.accepted.is_multiple_of(global_every);
-        let mut rhs =
-            |t: f64, s: &[f64], out: &mut [f64], first: bool| -> Result<(), DriverError> {
-                let refresh = global_every == 1 || first;
-                model.to_grid(s, &mut xbuf)?;
-                model.velocity(t, &xbuf, &mut ubuf, refresh)?;
-                if hold {
-                    // The streamwise velocity of the volume centroid (crate::hold).
-                    hold_frame.hold_streamwise(&xbuf, &mut ubuf)?;
-                }
-                model.to_state(&ubuf, out)
-            };
-        let res = stepper.step(&mut ck.stepper, &mut ck.state, t_row, &mut rhs, refresh_k1)?;
-        if let Err(StepFailure::StepTooSmall { t, h, cause }) = res {
+        // ---- checkpoints: only between steps (every crossing of the step is written), where
+        // the stored state determines the future.
+        if save_now {
             write_series(&ck)?;
-            return Err(DriverError::Unstable {
-                t,
-                step: ck.stepper.accepted,
-                what: format!(
-                    "the step size fell to {h:.3e} < resolution.dt_min = {} ({cause})",
-                    cfg.dt_min
-                ),
-                checkpoint: ckpt_path.display().to_string(),
-                advice: "lower resolution.sh_degree or raise flow.ca (explicit stepping is \
-                         limited by the stiffest membrane mode), raise resolution.dealias, or \
-                         resume from the checkpoint with a smaller resolution.rtol"
-                    .into(),
-            });
+            save(&mut ck, &*model)?;
+        }
+        if stop_now && !ck.finished {
+            log.line(&format!(
+                "stopped after {rows_this_session} rows (checkpoint kept)"
+            ));
+            break;
         }
     }
     if let Some(b) = &bar {
@@ -548,6 +601,223 @@ fn drive(
         summary,
         plots,
     })
+}
+
+/// Where the next rows by centroid position go (release phase).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct XRows {
+    /// Index `k` of the next row, at `x_c = k output.dx`.
+    pub next: i64,
+    /// Index of the next cross-section in the sorted `output.sections`.
+    pub next_section: usize,
+}
+
+/// One output at a time inside (or at the end of) the last step.
+struct Request {
+    t: f64,
+    /// Grid positions there.
+    grid: Vec<f64>,
+    /// Write a time-series row.
+    row: bool,
+    /// Write the cross-sections of this position.
+    section: Option<f64>,
+}
+
+/// Volume centroid `x` of `state`, with the same measure as the rows' `x_c`.
+fn centroid_x(
+    model: &mut dyn VelocityModel,
+    shape: GridShape,
+    state: &[f64],
+    grid: &mut [f64],
+) -> Result<f64, DriverError> {
+    model.to_grid(state, grid)?;
+    Ok(match model.centroid(grid)? {
+        Some(c) => c[0],
+        None => surface::mesh_measures(shape, grid).centroid[0],
+    })
+}
+
+/// Time inside the step `d` at which the centroid of the interpolated state reaches `target`:
+/// the root of `x_c(y(t)) - target`, bracketed by `g0 < 0 <= g1` at the step's ends, by the
+/// Illinois method (superlinear; a few iterations for the nearly linear `x_c(t)` of a step).
+#[allow(clippy::too_many_arguments)]
+fn crossing<D: DenseOutput>(
+    d: &D,
+    g0: f64,
+    g1: f64,
+    target: f64,
+    model: &mut dyn VelocityModel,
+    shape: GridShape,
+    sbuf: &mut [f64],
+    gbuf: &mut [f64],
+) -> Result<f64, DriverError> {
+    let (mut a, mut b) = d.span();
+    let (mut fa, mut fb) = (g0, g1);
+    // No bracket (a non-finite or non-negative start): the end that is on or past target.
+    if fb == 0.0 || fa.is_nan() || fa >= 0.0 {
+        return Ok(if fa >= 0.0 { a } else { b });
+    }
+    let mut side = 0;
+    let mut t = b;
+    // 1e-12 a in x_c: far below the row spacing and the centroid's own accuracy, a few ulps of
+    // the positions (|x| <= ~20).
+    for _ in 0..60 {
+        t = (a * fb - b * fa) / (fb - fa);
+        if !(t > a && t < b) {
+            t = 0.5 * (a + b);
+        }
+        d.state_at_into(t, sbuf);
+        let g = centroid_x(model, shape, sbuf, gbuf)? - target;
+        if g.abs() <= 1e-12 || (b - a) <= 1e-15 * b.abs().max(1.0) {
+            break;
+        }
+        if g < 0.0 {
+            a = t;
+            fa = g;
+            if side == -1 {
+                fb *= 0.5;
+            }
+            side = -1;
+        } else {
+            b = t;
+            fb = g;
+            if side == 1 {
+                fa *= 0.5;
+            }
+            side = 1;
+        }
+    }
+    Ok(t)
+}
+
+/// The diagnostics of one row at time `t` and grid positions `y` (the velocity is evaluated
+/// there, reusing the model's long-range part); `ubuf` receives the velocity.
+fn compute_row(
+    ck: &Checkpoint,
+    model: &mut dyn VelocityModel,
+    shape: GridShape,
+    t: f64,
+    y: &[f64],
+    ubuf: &mut [f64],
+) -> Result<(Row, crate::model::MembraneData), DriverError> {
+    let scene = &ck.scene;
+    let shear = scene.flow.kind == FlowKind::Shear;
+    let m = surface::mesh_measures(shape, y);
+    model.velocity(t, y, ubuf, false)?;
+    let mem = model.membrane(y)?;
+    let spec = model.spectral_diagnostics(y, ubuf)?;
+    let mut v_cap = weighted_mean_x(&m.point_area, ubuf);
+    let mut area = mem.area.unwrap_or(m.area);
+    let mut volume = mem.volume.unwrap_or(m.volume);
+    let mut centroid = m.centroid;
+    let (mut td, mut incl) = if shear {
+        surface::inertia_taylor_xy(&m)
+    } else {
+        (f64::NAN, f64::NAN)
+    };
+    let sec0 = surface::section_z(shape, y, m.centroid[2]);
+    let mut sec = (sec0.perimeter, sec0.area, sec0.taylor);
+    if let Some(sd) = &spec {
+        v_cap = sd.centroid_velocity[0];
+        area = sd.area;
+        volume = sd.volume;
+        centroid = sd.centroid;
+        if shear {
+            td = sd.taylor_d;
+            incl = sd.incl_deg;
+        }
+        if let Some(s) = sd.section {
+            sec = s;
+        }
+    }
+    let (mut tau_maj, mut tau_iso) = (f64::MIN, f64::MIN);
+    for (a, b) in mem.tau1.iter().zip(&mem.tau2) {
+        tau_maj = tau_maj.max(a.max(*b));
+        tau_iso = tau_iso.max(0.5 * (a + b));
+    }
+    if let Some([m, i]) = mem.surface_tension_max {
+        (tau_maj, tau_iso) = (m, i);
+    }
+    // Max/min radius on the continuous z = z_c section; the node-sampled estimate is
+    // the fallback of models without spectral geometry.
+    let tdr = match (&spec, shear) {
+        (_, false) => f64::NAN,
+        (Some(sd), true) => sd.taylor_d_radius,
+        (None, true) => surface::radius_taylor_xy(shape, y, centroid),
+    };
+    let a_ref = 4.0 * std::f64::consts::PI * scene.capsule.radius.powi(2);
+    let a0 = ck.steady.as_ref().map(|s| s.area).unwrap_or(ck.initial[0]);
+    let row = Row {
+        t,
+        phase: ck.phase,
+        x_c: centroid[0],
+        y_c: centroid[1],
+        z_c: centroid[2],
+        v_cap,
+        v_cap_rel: ck.v_release.map(|v| v_cap / v).unwrap_or(1.0),
+        phi_v: model
+            .mean_flow_velocity(centroid[0])
+            .map(|vf| v_cap / vf)
+            .unwrap_or(f64::NAN),
+        area,
+        area_ratio_ref: area / a_ref,
+        area_ratio_ss: area / a0,
+        volume,
+        taylor_xy: sec.2,
+        perimeter_xy: sec.0,
+        area_xy: sec.1,
+        eps_wall: model.wall_distance(y).unwrap_or(f64::NAN),
+        tau_maj,
+        tau_iso,
+        energy_shear: mem.energy_shear,
+        energy_bending: mem.energy_bending,
+        taylor_d: td,
+        incl_deg: incl,
+        taylor_d_radius: tdr,
+        steps: ck.stepper.accepted,
+        dt: ck.stepper.h,
+    };
+    Ok((row, mem))
+}
+
+/// File stem of the cross-section outputs at position `xs`: `x-1.50`, `x0.00`, ...
+pub fn section_stem(xs: f64) -> String {
+    format!("x{xs:.2}")
+}
+
+/// Writes `sections/section_<stem>.csv` (the membrane's sections with the planes `z = 0`,
+/// `y = 0`, `x = x_c`) and `sections/membrane_<stem>.vtp` for grid positions `y` at time `t`;
+/// returns what was written.
+fn write_sections(
+    dir: &Path,
+    model: &mut dyn VelocityModel,
+    shape: GridShape,
+    y: &[f64],
+    t: f64,
+    xs: f64,
+    ubuf: &mut [f64],
+) -> Result<String, DriverError> {
+    let sdir = dir.join("sections");
+    std::fs::create_dir_all(&sdir).map_err(|e| DriverError::io(&sdir, e))?;
+    let stem = section_stem(xs);
+    let x_c = match model.centroid(y)? {
+        Some(c) => c,
+        None => surface::mesh_measures(shape, y).centroid,
+    };
+    let mut written = Vec::new();
+    if let Some(curves) = model.plane_sections(y, x_c[0])? {
+        let file = format!("section_{stem}.csv");
+        let txt = output::sections_csv(t, x_c[0], &curves);
+        output::write_atomic(&sdir.join(&file), txt.as_bytes())?;
+        written.push(file);
+    }
+    model.velocity(t, y, ubuf, false)?;
+    let mem = model.membrane(y)?;
+    let file = format!("membrane_{stem}.vtp");
+    let txt = output::vtp_text(shape, y, ubuf, &mem.tau1, &mem.tau2);
+    output::write_atomic(&sdir.join(&file), txt.as_bytes())?;
+    written.push(file);
+    Ok(written.join(", "))
 }
 
 fn unstable(ck: &Checkpoint, what: String, path: &Path) -> DriverError {

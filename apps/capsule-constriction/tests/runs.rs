@@ -151,24 +151,28 @@ fn run_uninterrupted_and_resumed(lagged: bool, ge: &str) {
     ];
     let s = scene("S4", &sets);
     let d1 = tmpdir(&format!("full{lagged}"));
-    let d2 = tmpdir(&format!("split{lagged}"));
     run_scene(&s, relax(&s, lagged), &opts(&d1, None)).unwrap();
-    let part = run_scene(&s, relax(&s, lagged), &opts(&d2, Some(7))).unwrap();
-    assert!(!part.summary.finished);
-    let ck = read_checkpoint(&d2).unwrap();
-    assert!(!ck.finished);
-    resume_run(ck, relax(&s, lagged), &opts(&d2, None)).unwrap();
-    // Bit-for-bit: identical time series text and identical final state bits.
-    let a = std::fs::read_to_string(d1.join("timeseries.csv")).unwrap();
-    let b = std::fs::read_to_string(d2.join("timeseries.csv")).unwrap();
-    assert_eq!(a, b);
-    let (ca, cb) = (read_checkpoint(&d1).unwrap(), read_checkpoint(&d2).unwrap());
-    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
-    assert_eq!(bits(&ca.state), bits(&cb.state));
-    assert_eq!(ca.stepper.accepted, cb.stepper.accepted);
-    assert_eq!(ca.model_state, cb.model_state);
+    // Interrupted in the hold (row 7) and among the rows by x_c after the release (row 20).
+    for stop in [7, 20] {
+        let d2 = tmpdir(&format!("split{lagged}{stop}"));
+        let part = run_scene(&s, relax(&s, lagged), &opts(&d2, Some(stop))).unwrap();
+        assert!(!part.summary.finished);
+        let ck = read_checkpoint(&d2).unwrap();
+        assert!(!ck.finished);
+        assert_eq!(ck.x_rows.is_some(), stop == 20, "{stop}: {:?}", ck.phase);
+        resume_run(ck, relax(&s, lagged), &opts(&d2, None)).unwrap();
+        // Bit-for-bit: identical time series text and identical final state bits.
+        let a = std::fs::read_to_string(d1.join("timeseries.csv")).unwrap();
+        let b = std::fs::read_to_string(d2.join("timeseries.csv")).unwrap();
+        assert_eq!(a, b);
+        let (ca, cb) = (read_checkpoint(&d1).unwrap(), read_checkpoint(&d2).unwrap());
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&ca.state), bits(&cb.state));
+        assert_eq!(ca.stepper.accepted, cb.stepper.accepted);
+        assert_eq!(ca.model_state, cb.model_state);
+        let _ = std::fs::remove_dir_all(&d2);
+    }
     let _ = std::fs::remove_dir_all(&d1);
-    let _ = std::fs::remove_dir_all(&d2);
 }
 
 #[test]
@@ -203,7 +207,8 @@ fn lagged_global_part_error_grows_with_the_lag() {
         let d = tmpdir(&format!("lag{ge}"));
         let rep = run_scene(&s, relax(&s, true), &opts(&d, None)).unwrap();
         let ck = read_checkpoint(&d).unwrap();
-        let exact = exact_relax(&s).centre(ck.stepper.t)[0];
+        // The last row lies inside the last step (rows by x_c after the release).
+        let exact = exact_relax(&s).centre(ck.rows.last().unwrap().t)[0];
         let c = rep.summary.cost;
         res.push((
             (rep.summary.x_final - exact).abs(),

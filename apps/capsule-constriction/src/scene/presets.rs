@@ -138,6 +138,7 @@ impl SceneFile {
                     vtk_every: 20,
                     checkpoint_every: 10,
                     plots: true,
+                    ..OutputConfig::default()
                 },
                 ..base.clone()
             },

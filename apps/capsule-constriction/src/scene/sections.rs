@@ -134,8 +134,14 @@ impl Default for MembraneConfig {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct OutputConfig {
-    /// Interval between time-series rows.
+    /// Interval between time-series rows (hold phase, shear scenes).
     pub dt: f64,
+    /// Spacing in centroid position `x_c` between time-series rows after release (rows at the
+    /// multiples of `dx`, interpolated by the integrator's dense output).
+    pub dx: f64,
+    /// Centroid positions `x_c` at which the membrane's cross-sections and a VTK snapshot are
+    /// written (release phase).
+    pub sections: Vec<f64>,
     /// A VTK snapshot every this many rows (0: none).
     pub vtk_every: u32,
     /// A checkpoint every this many rows (0: only at the end).
@@ -151,8 +157,12 @@ impl Default for OutputConfig {
         // lands on every output time): 0.1 cost the default run 25 % more steps (306 vs ~245)
         // and took it over 5 minutes; 0.2 rarely binds at draft (stable step ~0.11 at
         // Ca = 0.3). Snapshots every 2, checkpoints every 1 time unit.
+        // dx = 0.05: 1/10 of the narrowest gap half-width of the presets and ~10 rows per
+        // a of travel, so the peaks of the passage are sampled finely without a fit.
         OutputConfig {
             dt: 0.2,
+            dx: 0.05,
+            sections: vec![-1.5, 0.0, 1.5, 2.5],
             vtk_every: 10,
             checkpoint_every: 5,
             plots: true,

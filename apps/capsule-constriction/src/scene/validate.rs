@@ -105,6 +105,14 @@ impl Scene {
         pos("protocol.hold_max_time", self.protocol.hold_max_time)?;
         pos("protocol.t_end", self.protocol.t_end)?;
         pos("output.dt", self.output.dt)?;
+        pos("output.dx", self.output.dx)?;
+        if let Some(v) = self.output.sections.iter().find(|v| !v.is_finite()) {
+            return Err(DriverError::invalid(
+                "output.sections",
+                v,
+                "a list of finite positions x_c",
+            ));
+        }
 
         // Flow and domain must agree.
         match (self.flow.kind, g.kind == GeometryKind::Unbounded) {
