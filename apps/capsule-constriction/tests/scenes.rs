@@ -284,7 +284,7 @@ fn bending_law_key_defaults_to_linear_isotropic_and_rejects_unknown_laws() {
 
 /// Every key of the schema, written out: the resolved scene must state
 /// each one explicitly, whatever the preset and the fidelity.
-const SCENE_KEYS: [&str; 49] = [
+const SCENE_KEYS: [&str; 51] = [
     "base",
     "capsule.radius",
     "capsule.x",
@@ -312,7 +312,9 @@ const SCENE_KEYS: [&str; 49] = [
     "name",
     "output.checkpoint_every",
     "output.dt",
+    "output.dx",
     "output.plots",
+    "output.sections",
     "output.vtk_every",
     "protocol.hold",
     "protocol.hold_max_time",

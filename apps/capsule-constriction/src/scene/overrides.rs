@@ -15,6 +15,8 @@ enum LeafKind {
     Integer,
     Bool,
     Text(Option<Vec<&'static str>>),
+    /// A list of numbers (`output.sections`).
+    FloatList,
 }
 
 pub(super) fn flatten(prefix: &str, t: &toml::Table, out: &mut BTreeMap<String, toml::Value>) {
@@ -44,6 +46,7 @@ fn known_keys() -> BTreeMap<String, LeafKind> {
                 toml::Value::Float(_) => LeafKind::Float,
                 toml::Value::Integer(_) => LeafKind::Integer,
                 toml::Value::Boolean(_) => LeafKind::Bool,
+                toml::Value::Array(_) => LeafKind::FloatList,
                 _ => LeafKind::Text(enum_choices(&k)),
             };
             (k, kind)
@@ -122,6 +125,17 @@ pub(super) fn check_leaves(table: &toml::Table) -> Result<(), DriverError> {
             }
             (LeafKind::Text(Some(c)), _) => return Err(bad(format!("one of {}", c.join(", ")))),
             (LeafKind::Text(None), _) => return Err(bad("a string".into())),
+            (LeafKind::FloatList, toml::Value::Array(a)) => {
+                let finite = |v: &toml::Value| match v {
+                    toml::Value::Float(f) => f.is_finite(),
+                    toml::Value::Integer(_) => true,
+                    _ => false,
+                };
+                if !a.iter().all(finite) {
+                    return Err(bad("a list of finite numbers".into()));
+                }
+            }
+            (LeafKind::FloatList, _) => return Err(bad("a list of numbers".into())),
         }
     }
     Ok(())
