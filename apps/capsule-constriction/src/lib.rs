@@ -19,6 +19,7 @@
 pub mod channel_model;
 pub mod error;
 pub mod extrema;
+pub mod figures;
 pub mod hold;
 pub mod integrate;
 pub mod lagged;

@@ -1,4 +1,4 @@
-//! Command-line driver: `run`, `presets`, `check`, `resume` (see `--help`).
+//! Command-line driver: `run`, `presets`, `check`, `figures`, `resume` (see `--help`).
 
 use anyhow::Context as _;
 use clap::{Parser, Subcommand};
@@ -57,6 +57,19 @@ enum Command {
         /// Also list every scene key.
         #[arg(long)]
         keys: bool,
+    },
+    /// The study's figures (PNG, and SVG with --svg) from run directories.
+    Figures {
+        /// Run directories (each with scene.toml; timeseries.csv, summary.json, sections/ and
+        /// flow/ used when present).
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Output directory.
+        #[arg(long, default_value = "figures")]
+        out: PathBuf,
+        /// Also write SVG.
+        #[arg(long)]
+        svg: bool,
     },
     /// Continue a run from the last checkpoint in DIR.
     Resume {
@@ -189,6 +202,18 @@ fn real_main() -> anyhow::Result<()> {
                     println!("# {k}");
                 }
             }
+        }
+        Command::Figures { dirs, out, svg } => {
+            let rep = capsule_constriction::figures::make_figures(&dirs, &out, svg)?;
+            for line in &rep.skipped {
+                eprintln!("{line}");
+            }
+            println!(
+                "{} files in {} ({} figures skipped)",
+                rep.written.len(),
+                out.display(),
+                rep.skipped.len()
+            );
         }
         Command::Resume { dir, quiet } => {
             let ck = read_checkpoint(&dir)?;

@@ -1,7 +1,9 @@
-//! PNG plots of the main curves (plotters, bitmap backend, the shipped DejaVu Sans font).
+//! PNG plots of the main curves (plotters, bitmap backend, the shipped DejaVu Sans font), and
+//! the panel figures of `capsule-constriction figures` (PNG and SVG from one drawing code).
 
+use plotters::coord::Shift;
 use plotters::prelude::*;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::sync::Once;
 
 use crate::error::DriverError;
@@ -181,5 +183,272 @@ pub fn standard_plots(
             ("tau_iso".into(), series(&|r| r.tau_iso)),
         ],
     )?;
+    Ok(out)
+}
+
+/// How a series is drawn.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Mark {
+    /// Solid line.
+    Line,
+    /// Dashed line (fits, references).
+    Dashed,
+    /// Markers only.
+    Points,
+    /// Solid line with markers.
+    LinePoints,
+}
+
+/// One series of a panel: legend label (empty: none), points, mark and colour index.
+#[derive(Clone, Debug)]
+pub struct Series {
+    /// Legend label; empty for no legend entry.
+    pub label: String,
+    /// `(x, y)` points; non-finite ones are skipped.
+    pub points: Vec<(f64, f64)>,
+    /// How it is drawn.
+    pub mark: Mark,
+    /// Index into the palette (series of one run share it).
+    pub color: usize,
+}
+
+impl Series {
+    /// A series.
+    pub fn new(
+        label: impl Into<String>,
+        points: Vec<(f64, f64)>,
+        mark: Mark,
+        color: usize,
+    ) -> Self {
+        Series {
+            label: label.into(),
+            points,
+            mark,
+            color,
+        }
+    }
+}
+
+/// One panel: title, axis labels (symbols and units) and series.
+#[derive(Clone, Debug, Default)]
+pub struct Panel {
+    /// Title above the panel.
+    pub title: String,
+    /// Label of the horizontal axis.
+    pub xlabel: String,
+    /// Label of the vertical axis.
+    pub ylabel: String,
+    /// The series.
+    pub series: Vec<Series>,
+    /// Same scale on both axes (shapes).
+    pub equal_aspect: bool,
+}
+
+impl Panel {
+    /// A panel without series.
+    pub fn new(
+        title: impl Into<String>,
+        xlabel: impl Into<String>,
+        ylabel: impl Into<String>,
+    ) -> Self {
+        Panel {
+            title: title.into(),
+            xlabel: xlabel.into(),
+            ylabel: ylabel.into(),
+            ..Default::default()
+        }
+    }
+
+    /// Whether any series has a finite point.
+    pub fn has_data(&self) -> bool {
+        self.series
+            .iter()
+            .any(|s| s.points.iter().any(|(x, y)| x.is_finite() && y.is_finite()))
+    }
+}
+
+/// Palette of the overlaid series (colour-blind-friendly order of Wong 2011, Nature Methods
+/// 8:441, then black).
+pub const PALETTE: [RGBColor; 8] = [
+    RGBColor(0, 114, 178),
+    RGBColor(213, 94, 0),
+    RGBColor(0, 158, 115),
+    RGBColor(204, 121, 167),
+    RGBColor(230, 159, 0),
+    RGBColor(86, 180, 233),
+    RGBColor(240, 228, 66),
+    RGBColor(0, 0, 0),
+];
+
+/// Something drawable on any plotters backend (PNG and SVG share the drawing code).
+pub trait Figure {
+    /// Pixel size.
+    fn size(&self) -> (u32, u32);
+    /// Draws onto `root`.
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String>;
+}
+
+/// Panels on a grid of `cols` columns.
+pub struct PanelFigure<'a> {
+    /// Title over the figure.
+    pub title: &'a str,
+    /// The panels, row by row.
+    pub panels: &'a [Panel],
+    /// Columns of the grid.
+    pub cols: usize,
+}
+
+fn range_of(pts: impl Iterator<Item = (f64, f64)>) -> Option<[f64; 4]> {
+    let mut r = [f64::MAX, f64::MIN, f64::MAX, f64::MIN];
+    let mut any = false;
+    for (x, y) in pts.filter(|(x, y)| x.is_finite() && y.is_finite()) {
+        any = true;
+        r = [r[0].min(x), r[1].max(x), r[2].min(y), r[3].max(y)];
+    }
+    any.then_some(r)
+}
+
+fn padded(lo: f64, hi: f64) -> (f64, f64) {
+    let span = hi - lo;
+    let pad = if span > 0.0 {
+        0.05 * span
+    } else {
+        0.05 * lo.abs().max(1e-3)
+    };
+    (lo - pad, hi + pad)
+}
+
+/// Draws one panel into `area`.
+pub fn draw_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    p: &Panel,
+) -> Result<(), String> {
+    let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+    let Some(r) = range_of(p.series.iter().flat_map(|s| s.points.iter().copied())) else {
+        return Ok(());
+    };
+    let (mut x0, mut x1) = padded(r[0], r[1]);
+    let (mut y0, mut y1) = padded(r[2], r[3]);
+    if p.equal_aspect {
+        let (w, h) = area.dim_in_pixel();
+        let (pw, ph) = ((w as f64 - 90.0).max(1.0), (h as f64 - 80.0).max(1.0));
+        let scale = ((x1 - x0) / pw).max((y1 - y0) / ph);
+        let (cx, cy) = (0.5 * (x0 + x1), 0.5 * (y0 + y1));
+        (x0, x1) = (cx - 0.5 * scale * pw, cx + 0.5 * scale * pw);
+        (y0, y1) = (cy - 0.5 * scale * ph, cy + 0.5 * scale * ph);
+    }
+    let mut chart = ChartBuilder::on(area)
+        .caption(&p.title, ("sans-serif", 18))
+        .margin(10)
+        .x_label_area_size(40)
+        .y_label_area_size(60)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(e)?;
+    chart
+        .configure_mesh()
+        .x_desc(&p.xlabel)
+        .y_desc(&p.ylabel)
+        .label_style(("sans-serif", 13))
+        .draw()
+        .map_err(e)?;
+    for s in &p.series {
+        let color = PALETTE[s.color % PALETTE.len()];
+        let pts: Vec<(f64, f64)> = s
+            .points
+            .iter()
+            .copied()
+            .filter(|(x, y)| x.is_finite() && y.is_finite())
+            .collect();
+        let anno = match s.mark {
+            Mark::Line | Mark::LinePoints => chart
+                .draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))
+                .map_err(e)?,
+            Mark::Dashed => chart
+                .draw_series(DashedLineSeries::new(
+                    pts.clone(),
+                    6,
+                    4,
+                    color.stroke_width(2),
+                ))
+                .map_err(e)?,
+            Mark::Points => chart
+                .draw_series(pts.iter().map(|&q| Circle::new(q, 4, color.filled())))
+                .map_err(e)?,
+        };
+        if !s.label.is_empty() {
+            let w = if s.mark == Mark::Points { 6 } else { 2 };
+            anno.label(s.label.clone()).legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(w))
+            });
+        }
+        if s.mark == Mark::LinePoints {
+            chart
+                .draw_series(pts.iter().map(|&q| Circle::new(q, 3, color.filled())))
+                .map_err(e)?;
+        }
+    }
+    if p.series.iter().any(|s| !s.label.is_empty()) {
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 13))
+            .position(SeriesLabelPosition::UpperRight)
+            .draw()
+            .map_err(e)?;
+    }
+    Ok(())
+}
+
+impl Figure for PanelFigure<'_> {
+    fn size(&self) -> (u32, u32) {
+        let cols = self.cols.max(1);
+        let rows = self.panels.len().div_ceil(cols).max(1);
+        (560 * cols as u32, 60 + 420 * rows as u32)
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+        root.fill(&WHITE).map_err(e)?;
+        let root = root.titled(self.title, ("sans-serif", 22)).map_err(e)?;
+        let cols = self.cols.max(1);
+        let rows = self.panels.len().div_ceil(cols).max(1);
+        let areas = root.split_evenly((rows, cols));
+        for (p, a) in self.panels.iter().zip(areas.iter()) {
+            draw_panel(a, p)?;
+        }
+        Ok(())
+    }
+}
+
+/// Writes `fig` to `STEM.png` (and `STEM.svg` with `svg`), atomically; returns the files.
+pub fn render(stem: &Path, fig: &impl Figure, svg: bool) -> Result<Vec<PathBuf>, DriverError> {
+    register_font();
+    let err = |path: &Path, m: String| DriverError::Plot {
+        path: path.display().to_string(),
+        message: m,
+    };
+    let mut out = Vec::new();
+    let png = stem.with_extension("png");
+    // The bitmap backend picks the format from the extension, hence `NAME.tmp.png`.
+    let tmp = stem.with_extension("tmp.png");
+    {
+        let root = BitMapBackend::new(&tmp, fig.size()).into_drawing_area();
+        fig.draw(&root).map_err(|m| err(&png, m))?;
+        root.present().map_err(|m| err(&png, m.to_string()))?;
+    }
+    std::fs::rename(&tmp, &png).map_err(|e| DriverError::io(&png, e))?;
+    out.push(png);
+    if svg {
+        let path = stem.with_extension("svg");
+        let mut text = String::new();
+        {
+            let root = SVGBackend::with_string(&mut text, fig.size()).into_drawing_area();
+            fig.draw(&root).map_err(|m| err(&path, m))?;
+            root.present().map_err(|m| err(&path, m.to_string()))?;
+        }
+        crate::output::write_atomic(&path, text.as_bytes())?;
+        out.push(path);
+    }
     Ok(out)
 }
