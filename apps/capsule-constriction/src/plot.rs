@@ -428,10 +428,16 @@ pub fn render(stem: &Path, fig: &impl Figure, svg: bool) -> Result<Vec<PathBuf>,
         path: path.display().to_string(),
         message: m,
     };
+    // Appended, not `with_extension`: stems may contain dots (`..._ca0.3`).
+    let with = |ext: &str| {
+        let mut s = stem.as_os_str().to_owned();
+        s.push(ext);
+        PathBuf::from(s)
+    };
     let mut out = Vec::new();
-    let png = stem.with_extension("png");
+    let png = with(".png");
     // The bitmap backend picks the format from the extension, hence `NAME.tmp.png`.
-    let tmp = stem.with_extension("tmp.png");
+    let tmp = with(".tmp.png");
     {
         let root = BitMapBackend::new(&tmp, fig.size()).into_drawing_area();
         fig.draw(&root).map_err(|m| err(&png, m))?;
@@ -440,7 +446,7 @@ pub fn render(stem: &Path, fig: &impl Figure, svg: bool) -> Result<Vec<PathBuf>,
     std::fs::rename(&tmp, &png).map_err(|e| DriverError::io(&png, e))?;
     out.push(png);
     if svg {
-        let path = stem.with_extension("svg");
+        let path = with(".svg");
         let mut text = String::new();
         {
             let root = SVGBackend::with_string(&mut text, fig.size()).into_drawing_area();

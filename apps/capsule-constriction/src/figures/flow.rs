@@ -196,8 +196,12 @@ impl Figure for FlowFigure<'_> {
             .filter(|v| v.is_finite())
             .fold(0.0, f64::max)
             .max(1e-300);
+        let caption = format!(
+            "{} (colour: speed |u| from 0, dark, to {smax:.3} U, light)",
+            self.title
+        );
         let mut chart = ChartBuilder::on(root)
-            .caption(&self.title, ("sans-serif", 20))
+            .caption(caption, ("sans-serif", 18))
             .margin(12)
             .x_label_area_size(40)
             .y_label_area_size(55)
@@ -254,12 +258,6 @@ impl Figure for FlowFigure<'_> {
                 .draw_series(LineSeries::new(c, BLACK.stroke_width(2)))
                 .map_err(e)?;
         }
-        root.draw(&Text::new(
-            format!("colour: speed |u| / max = 0 (dark) .. {smax:.3} U (light)"),
-            (60, self.size().1 as i32 - 22),
-            ("sans-serif", 14),
-        ))
-        .map_err(e)?;
         Ok(())
     }
 }

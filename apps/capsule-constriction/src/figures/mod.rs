@@ -165,7 +165,7 @@ pub fn max_position(pts: &[(f64, f64)]) -> Option<(f64, f64)> {
     let d01 = (y1 - y0) / (x1 - x0);
     let d12 = (y2 - y1) / (x2 - x1);
     let d2 = (d12 - d01) / (x2 - x0);
-    if !(d2 < 0.0) {
+    if d2.is_nan() || d2 >= 0.0 {
         return Some(pts[i]);
     }
     // y'(x) = d01 + d2 (2x - x0 - x1) = 0.

@@ -26,6 +26,9 @@ pub const THROAT: [(&str, &str); 6] = [
     ("tau_iso", "tau_iso"),
 ];
 
+/// A named curve `(label, [(x, y)])`.
+pub type Named = (String, Vec<(f64, f64)>);
+
 /// `Ca` equal to `ca` up to the round-off of a decimal in a scene file.
 fn same_ca(a: f64, b: f64) -> bool {
     (a - b).abs() <= 1e-9 * b.abs().max(1.0)
@@ -38,7 +41,7 @@ pub fn at_throat(r: &RunData, col: &str) -> Option<f64> {
 
 /// Each throat quantity (and `retention_time`) of the runs divided by its value in the run at
 /// `Ca = ca_ref`: `(symbol, [(Ca, ratio)])`; `None` without a run at `ca_ref`.
-pub fn rescaled(runs: &[&RunData], ca_ref: f64) -> Option<Vec<(String, Vec<(f64, f64)>)>> {
+pub fn rescaled(runs: &[&RunData], ca_ref: f64) -> Option<Vec<Named>> {
     let reference = runs.iter().find(|r| same_ca(r.ca, ca_ref))?;
     let mut out = Vec::new();
     for (col, sym) in THROAT {
