@@ -1,7 +1,9 @@
 //! `figures` on small hand-written run directories with closed-form curves.
 
 use capsule_constriction::figures::scaling::{CA_REF, rescaled};
-use capsule_constriction::figures::{RunData, make_figures, max_position, value_at_x};
+use capsule_constriction::figures::{
+    RunData, extremum_position, make_figures, max_position, value_at_x,
+};
 use std::f64::consts::PI;
 use std::path::{Path, PathBuf};
 
@@ -208,6 +210,13 @@ fn maxima_and_interpolation_of_sampled_curves() {
     let (x, y) = max_position(&pts).unwrap();
     assert!(
         (x - 0.123).abs() < 1e-12 && (y - 2.0).abs() < 1e-12,
+        "{x} {y}"
+    );
+    // A dip below the starting value (the section area in the throat): the minimum, exact.
+    let dip: Vec<(f64, f64)> = pts.iter().map(|&(x, y)| (x, 3.0 - y)).collect();
+    let (x, y) = extremum_position(&dip).unwrap();
+    assert!(
+        (x - 0.123).abs() < 1e-12 && (y - 1.0).abs() < 1e-12,
         "{x} {y}"
     );
     let line: Vec<(f64, f64)> = (0..5).map(|k| (k as f64, 3.0 * k as f64 + 1.0)).collect();

@@ -174,6 +174,21 @@ pub fn max_position(pts: &[(f64, f64)]) -> Option<(f64, f64)> {
     Some((xv, yv))
 }
 
+/// Position and value of the largest departure of `pts` from its first value (a maximum or a
+/// minimum, whichever departs further), refined as in [`max_position`].
+pub fn extremum_position(pts: &[(f64, f64)]) -> Option<(f64, f64)> {
+    let v0 = pts.iter().find(|p| p.1.is_finite())?.1;
+    let (up, down) = pts
+        .iter()
+        .filter(|p| p.1.is_finite())
+        .fold((0.0f64, 0.0f64), |(u, d), p| {
+            (u.max(p.1 - v0), d.max(v0 - p.1))
+        });
+    let sign = if up >= down { 1.0 } else { -1.0 };
+    let flipped: Vec<(f64, f64)> = pts.iter().map(|&(x, y)| (x, sign * y)).collect();
+    max_position(&flipped).map(|(x, y)| (x, sign * y))
+}
+
 /// What `figures` did.
 #[derive(Clone, Debug, Default)]
 pub struct FiguresReport {

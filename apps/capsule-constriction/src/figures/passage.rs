@@ -4,11 +4,13 @@
 //! - `area_<g>`: `A/A_0` with the recovery fit `k + a e^{b s} + c e^{d s}`, `s = x - x_start`
 //!   (summary `relaxation`), and the second-peak and `x_99` positions against `Ca`;
 //! - `deformation_<g>`: Taylor parameter, area and perimeter of the `z = 0` section, and the
-//!   positions of their maxima (offsets from the throat centre `x = 0`) against `Ca`;
+//!   positions of their extrema (largest departure from the value at release: the maxima of
+//!   `theta` and `P`, the minimum of the area; offsets from the throat centre `x = 0`) against
+//!   `Ca`;
 //! - `velocity_<g>`: `V_cap/V_0` and `phi_V`, and the largest `V_cap/V_0` against `Ca`;
 //! - `tensions_<g>`: `tau_maj`, `tau_iso` divided by their values at release.
 
-use super::{Group, RunData, Sink, ca_color, max_position, slug};
+use super::{Group, RunData, Sink, ca_color, extremum_position, max_position, slug};
 use crate::error::DriverError;
 use crate::plot::{Mark, Panel, PanelFigure, Series};
 
@@ -130,11 +132,12 @@ pub fn figures(g: &Group, cas: &[f64], sink: &mut Sink) -> Result<(), DriverErro
         .iter()
         .map(|(c, t, y)| curves(&with_rows, cas, t, y, |r| r.release_series(c)))
         .collect();
-    let mut po = Panel::new("positions of the maxima", "Ca", "x_max [a]");
+    // The section area shrinks in the throat: its extremum is a minimum.
+    let mut po = Panel::new("positions of the extrema", "Ca", "x_ext [a]");
     for (k, (c, _, y)) in cols.iter().enumerate() {
         let pts: Vec<(f64, f64)> = with_rows
             .iter()
-            .filter_map(|r| Some((r.ca, max_position(&r.release_series(c))?.0)))
+            .filter_map(|r| Some((r.ca, extremum_position(&r.release_series(c))?.0)))
             .collect();
         po.series.push(Series::new(*y, pts, Mark::LinePoints, k));
     }
