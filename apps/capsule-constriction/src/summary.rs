@@ -161,9 +161,14 @@ pub struct Summary {
 
 /// Maxima of `f` against `x_c` over the release rows, by increasing `x_c`, with prominence at
 /// least `prominence` (capsule-diagnostics `find_peaks`): position and value from the parabola
-/// through the three rows around the largest sample (rows are `output.dt` apart, 0.5 a in the
-/// S4 gap, so the sampled maximum alone is off by up to ~0.4 % in `A/A_0`); `t` interpolated
-/// linearly in `x_c` between those rows.
+/// through the three rows around the largest sample; `t` interpolated linearly in `x_c` between
+/// those rows. The release rows are `output.dx` = 0.05 apart in `x_c` (before they were
+/// `output.dt` = 0.2 apart in time, 0.5 a in the S4 gap, where the sampled maximum alone was
+/// off by up to ~0.4 % in `A/A_0`). The parabola still helps at 0.05: on the peaks of the
+/// stored S4 draft runs at `Ca = 0.05, 0.3, 0.6` (a cubic spline through their rows as the
+/// curve, sampled at 0.05 with five offsets) the largest sample is up to 0.025 a off in
+/// position and 6e-5 in `A/A_0` (1e-3 in `P`), the parabola's vertex 1.4e-4 to 5e-3 a and
+/// 2e-7 to 2e-5 (4e-4 in `P`, the flat second perimeter peak at `Ca = 0.05`).
 pub fn peaks(rows: &[Row], f: impl Fn(&Row) -> f64, prominence: f64) -> Vec<Peak> {
     let r: Vec<&Row> = rows.iter().filter(|r| r.phase == Phase::Release).collect();
     if r.len() < 3 {
