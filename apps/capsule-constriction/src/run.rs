@@ -293,6 +293,9 @@ fn drive(
     let mut sbuf = vec![0.0; ns];
     // Centroid x of the current state during the release phase (`None` until known).
     let mut x_now: Option<f64> = None;
+    // Wall seconds of this session spent on the outputs (rows, sections) and on locating the
+    // crossings, for the log.
+    let (mut out_seconds, mut cross_seconds) = (0.0f64, 0.0f64);
     while !ck.finished {
         // After the release the rows follow x_c (the dense output), before it the time.
         let by_x = ck.phase == Phase::Release && !ck.rows.is_empty();
@@ -363,6 +366,7 @@ fn drive(
                 });
             }
             if by_x {
+                let started_cross = Instant::now();
                 // ---- rows and sections at the crossings of this step (dense output)
                 let x0_step = match x_now {
                     Some(x) => x,
@@ -416,6 +420,7 @@ fn drive(
                     });
                 }
                 x_now = Some(x1);
+                cross_seconds += started_cross.elapsed().as_secs_f64();
                 if ck.stepper.t >= scene.protocol.t_end {
                     model.to_grid(&ck.state, &mut xbuf)?;
                     requests.push(Request {
@@ -430,6 +435,7 @@ fn drive(
 
         let mut save_now = false;
         let mut stop_now = false;
+        let started_out = Instant::now();
         for req in requests {
             if ck.finished {
                 break;
@@ -504,7 +510,9 @@ fn drive(
                     }
                 }
                 Phase::Release => {
-                    if row.x_c >= x_end {
+                    // 1e-9: rows by x_c sit on their multiple of dx only to the root finder's
+                    // 1e-12, possibly just below an x_end that is one of them.
+                    if row.x_c >= x_end - 1e-9 {
                         ck.finished = true;
                         ck.stop_reason = format!("centroid reached x_end = {x_end}");
                     }
@@ -555,6 +563,7 @@ fn drive(
             stop_now |= stop;
             save_now |= ck.finished || stop || (ce > 0 && (ck.next_row - 1).is_multiple_of(ce));
         }
+        out_seconds += started_out.elapsed().as_secs_f64();
         // ---- checkpoints: only between steps (every crossing of the step is written), where
         // the stored state determines the future.
         if save_now {
@@ -587,6 +596,10 @@ fn drive(
     if ck.finished && scene.output.plots {
         plots = crate::plot::standard_plots(&dir, &scene.name, &ck.rows, shear)?;
     }
+    log.line(&format!(
+        "outputs of this session: {rows_this_session} rows, {out_seconds:.1} s (rows, snapshots, \
+         sections), {cross_seconds:.1} s locating the rows by x_c"
+    ));
     log.line(&format!(
         "{}: t = {:.3}, {} steps ({} rejected), {} velocity evaluations, {:.1} s",
         if ck.finished { "finished" } else { "stopped" },

@@ -73,6 +73,8 @@ fn rows_follow_the_centroid_at_uniform_spacing() {
     assert!(rep.summary.finished);
     let ck = read_checkpoint(&d).unwrap();
     assert_rows_on_the_x_grid(&ck.rows, 0.05, 1e-11);
+    let last = ck.rows.last().unwrap().x_c;
+    assert!((last + 4.0).abs() < 1e-11, "{last}");
     let rel: Vec<_> = ck
         .rows
         .iter()
@@ -127,6 +129,9 @@ fn real_channel_release_has_rows_at_the_x_spacing_and_sections() {
     assert!(rep.summary.finished, "{}", rep.summary.stop_reason);
     let ck = read_checkpoint(&d).unwrap();
     assert_rows_on_the_x_grid(&ck.rows, 0.05, 1e-11);
+    // The run ends at the row on x_end (a multiple of dx).
+    let last = ck.rows.last().unwrap().x_c;
+    assert!((last - 0.4).abs() < 1e-11, "{last}");
     let text = std::fs::read_to_string(d.join("sections/section_x0.20.csv")).unwrap();
     let mut lines = text.lines();
     let first = lines.next().unwrap();

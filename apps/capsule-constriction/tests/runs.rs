@@ -135,7 +135,13 @@ fn hold_then_release_follows_the_closed_form() {
     );
     // Release: the centre drifts with the modulated velocity; the run ends past x_end = 10.
     assert!(rep.summary.finished);
-    assert!(rep.summary.x_final >= 10.0 && rep.summary.x_final < 10.0 + 0.25 * 1.5 + 1e-9);
+    // Rows by x_c every 0.05 after the release: the last one is the row at x_end = 10 (to the
+    // root finder's 1e-12).
+    assert!(
+        (rep.summary.x_final - 10.0).abs() < 1e-9,
+        "{}",
+        rep.summary.x_final
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -189,7 +195,8 @@ fn resume_is_bit_exact_with_a_lagged_global_part() {
 fn lagged_global_part_error_grows_with_the_lag() {
     // Drift modulated at omega = 1.3 as the "global" part, frozen over `global_every` steps.
     // A frozen value is a first-order (in the lag window k h) approximation, so the centroid
-    // error grows roughly like (k - 1): lags 2 and 4 differ by a factor ~3 (accept 1.5..6),
+    // error grows roughly like (k - 1): lags 2 and 4 differ by a factor ~3 (accept 1.5..6;
+    // measured as the RMS error over the rows up to a common time),
     // lag 1 is exact up to the step tolerance, and global solves drop by ~k.
     let base = [
         "output.dt=0.25",
@@ -207,17 +214,31 @@ fn lagged_global_part_error_grows_with_the_lag() {
         let d = tmpdir(&format!("lag{ge}"));
         let rep = run_scene(&s, relax(&s, true), &opts(&d, None)).unwrap();
         let ck = read_checkpoint(&d).unwrap();
-        // The last row lies inside the last step (rows by x_c after the release).
-        let exact = exact_relax(&s).centre(ck.rows.last().unwrap().t)[0];
+        // Centroid error at the row times (rows by x_c after the release lie inside steps, at
+        // times set by the trajectory itself, so the runs are compared in the time domain).
+        let ex = exact_relax(&s);
+        let errs: Vec<(f64, f64)> = ck
+            .rows
+            .iter()
+            .map(|r| (r.t, r.x_c - ex.centre(r.t)[0]))
+            .collect();
         let c = rep.summary.cost;
-        res.push((
-            (rep.summary.x_final - exact).abs(),
-            c.global_solves as f64 / c.solver_calls as f64,
-        ));
+        res.push((errs, c.global_solves as f64 / c.solver_calls as f64));
         let _ = std::fs::remove_dir_all(&d);
     }
-    let (e1, e2, e4) = (res[0].0, res[1].0, res[2].0);
+    // RMS error over the rows up to the time all three runs reach (the error oscillates with
+    // the modulation: a single time would compare different phases).
+    let t_common = res
+        .iter()
+        .map(|r| r.0.last().unwrap().0)
+        .fold(f64::INFINITY, f64::min);
+    let rms = |e: &[(f64, f64)]| {
+        let w: Vec<f64> = e.iter().filter(|p| p.0 <= t_common).map(|p| p.1).collect();
+        (w.iter().map(|v| v * v).sum::<f64>() / w.len() as f64).sqrt()
+    };
+    let (e1, e2, e4) = (rms(&res[0].0), rms(&res[1].0), rms(&res[2].0));
     // Draft tolerance 1e-3 per step on positions: lag 1 within 1e-2 over 4 radii of travel.
+    // Measured about 1.2e-5, 5e-2, 1e-1 (RMS over every fifth row).
     assert!(e1 < 1e-2, "{e1}");
     assert!(e2 > e1 && e4 / e2 > 1.5 && e4 / e2 < 6.0, "{e1} {e2} {e4}");
     // Lagging cuts the global solves per velocity evaluation: 1 at lag 1, ~1/(3k) after.
