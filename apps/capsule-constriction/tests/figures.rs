@@ -223,3 +223,22 @@ fn maxima_and_interpolation_of_sampled_curves() {
     assert!((value_at_x(&line, 2.5).unwrap() - 8.5).abs() < 1e-14);
     assert_eq!(value_at_x(&line, 7.0), None);
 }
+
+#[test]
+fn runs_of_several_fidelities_are_grouped_apart() {
+    // The same geometry and Ca at two fidelities: two groups (`S4-draft`, `S4-standard`), one
+    // figure set each; the geometry comparisons still find S4 by the scene name.
+    let root = tmpdir("fid");
+    for (f, tag) in [("draft", "a"), ("standard", "b")] {
+        let d = root.join(tag);
+        write_run(&d, "S4", 0.3, true, false);
+        let text = std::fs::read_to_string(d.join("scene.toml")).unwrap();
+        std::fs::write(d.join("scene.toml"), format!("fidelity = \"{f}\"\n{text}")).unwrap();
+    }
+    let out = root.join("figs");
+    let rep = make_figures(&[root.join("a"), root.join("b")], &out, false).unwrap();
+    for f in ["area_S4-draft", "area_S4-standard"] {
+        assert!(is_png(&out.join(format!("{f}.png"))), "{f}: {rep:?}");
+    }
+    let _ = std::fs::remove_dir_all(&root);
+}

@@ -28,8 +28,16 @@ use crate::plot::{Figure, render};
 pub struct RunData {
     /// The directory.
     pub dir: PathBuf,
-    /// Geometry label: the scene's `name` (`S4`, `D6`, `channel`, ...).
+    /// Geometry label: the scene's `name` (`S4`, `D6`, `channel`, ...), with `-<fidelity>`
+    /// appended when the runs given span several fidelities.
     pub geometry: String,
+    /// The scene's `name`.
+    pub name: String,
+    /// The scene's fidelity.
+    pub fidelity: String,
+    /// Legend label (`Ca = 0.3`, or the directory name when a group has several runs at one
+    /// `Ca`).
+    pub label: String,
     /// Capillary number.
     pub ca: f64,
     /// `timeseries.csv` columns by name (empty without the file).
@@ -58,9 +66,17 @@ impl RunData {
             .and_then(|f| f.get("ca"))
             .and_then(|v| v.as_float().or_else(|| v.as_integer().map(|i| i as f64)))
             .ok_or_else(|| format!("{}: no flow.ca", scene_path.display()))?;
+        let fidelity = scene
+            .get("fidelity")
+            .and_then(|v| v.as_str())
+            .unwrap_or("")
+            .to_string();
         let mut run = RunData {
             dir: dir.to_path_buf(),
+            name: geometry.clone(),
             geometry,
+            fidelity,
+            label: format!("Ca = {ca}"),
             ca,
             cols: BTreeMap::new(),
             release: Vec::new(),
@@ -129,9 +145,9 @@ impl RunData {
         v.as_f64().filter(|x| x.is_finite())
     }
 
-    /// `Ca = ...` legend label.
+    /// Legend label of the run within its group.
     pub fn ca_label(&self) -> String {
-        format!("Ca = {}", self.ca)
+        self.label.clone()
     }
 }
 
@@ -254,6 +270,27 @@ pub fn make_figures(dirs: &[PathBuf], out: &Path, svg: bool) -> Result<FiguresRe
             Err(e) => report
                 .skipped
                 .push(format!("skipped run {}: {e}", d.display())),
+        }
+    }
+    let mut fids: Vec<&str> = runs.iter().map(|r| r.fidelity.as_str()).collect();
+    fids.sort();
+    fids.dedup();
+    if fids.len() > 1 {
+        for r in runs.iter_mut() {
+            r.geometry = format!("{}-{}", r.name, r.fidelity);
+        }
+    }
+    // Several runs of one group at one Ca (another key varied): label them by directory.
+    let mut count: BTreeMap<(String, u64), usize> = BTreeMap::new();
+    for r in &runs {
+        *count
+            .entry((r.geometry.clone(), r.ca.to_bits()))
+            .or_default() += 1;
+    }
+    for r in runs.iter_mut() {
+        if count[&(r.geometry.clone(), r.ca.to_bits())] > 1 {
+            let dir = r.dir.file_name().map(|f| f.to_string_lossy().into_owned());
+            r.label = format!("Ca = {} ({})", r.ca, dir.unwrap_or_default());
         }
     }
     let mut cas: Vec<f64> = runs.iter().map(|r| r.ca).collect();

@@ -139,7 +139,12 @@ pub fn comparison_figure(
     let present: Vec<(usize, &Group)> = names
         .iter()
         .enumerate()
-        .filter_map(|(k, n)| groups.iter().find(|g| g.0 == *n).map(|g| (k, g)))
+        .filter_map(|(k, n)| {
+            groups
+                .iter()
+                .find(|g| g.1.first().is_some_and(|r| r.name == *n))
+                .map(|g| (k, g))
+        })
         .collect();
     let at_compare: Vec<(usize, &str, &RunData)> = present
         .iter()
