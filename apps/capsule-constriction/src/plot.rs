@@ -22,7 +22,7 @@ fn register_font() {
 /// One curve: label and `(x, y)` points.
 pub type Curve = (String, Vec<(f64, f64)>);
 
-/// Draws `curves` into a PNG at `path`.
+/// Draws `curves` into a PNG at `path` (one [`Panel`], a legend when there are several curves).
 pub fn line_plot(
     path: &Path,
     title: &str,
@@ -30,76 +30,28 @@ pub fn line_plot(
     ylabel: &str,
     curves: &[Curve],
 ) -> Result<(), DriverError> {
-    register_font();
-    let pts: Vec<(f64, f64)> = curves
-        .iter()
-        .flat_map(|c| c.1.iter().copied())
-        .filter(|(x, y)| x.is_finite() && y.is_finite())
-        .collect();
-    if pts.is_empty() {
+    let mut panel = Panel::new("", xlabel, ylabel);
+    for (k, (label, pts)) in curves.iter().enumerate() {
+        let label = if curves.len() > 1 {
+            label.clone()
+        } else {
+            String::new()
+        };
+        panel
+            .series
+            .push(Series::new(label, pts.clone(), Mark::Line, k));
+    }
+    if !panel.has_data() {
         return Ok(());
     }
-    let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
-    for (x, y) in &pts {
-        x0 = x0.min(*x);
-        x1 = x1.max(*x);
-        y0 = y0.min(*y);
-        y1 = y1.max(*y);
-    }
-    if x1 <= x0 {
-        x1 = x0 + 1.0;
-    }
-    let pad = 0.05 * (y1 - y0).max(1e-9 * y1.abs().max(1.0));
-    let (y0, y1) = (y0 - pad, y1 + pad);
-    let tmp = path.with_extension("tmp.png");
-    let err = |e: String| DriverError::Plot {
-        path: path.display().to_string(),
-        message: e,
+    let text = path.as_os_str().to_string_lossy();
+    let stem = PathBuf::from(text.strip_suffix(".png").unwrap_or(&text));
+    let fig = PanelFigure {
+        title,
+        panels: &[panel],
+        cols: 1,
     };
-    {
-        let root = BitMapBackend::new(&tmp, (900, 600)).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
-        let mut chart = ChartBuilder::on(&root)
-            .caption(title, ("sans-serif", 24))
-            .margin(12)
-            .x_label_area_size(45)
-            .y_label_area_size(80)
-            .build_cartesian_2d(x0..x1, y0..y1)
-            .map_err(|e| err(e.to_string()))?;
-        chart
-            .configure_mesh()
-            .x_desc(xlabel)
-            .y_desc(ylabel)
-            .label_style(("sans-serif", 15))
-            .draw()
-            .map_err(|e| err(e.to_string()))?;
-        let colors = [BLUE, RED, GREEN, MAGENTA, BLACK, CYAN];
-        for (k, (label, c)) in curves.iter().enumerate() {
-            let color = colors[k % colors.len()];
-            chart
-                .draw_series(LineSeries::new(
-                    c.iter()
-                        .copied()
-                        .filter(|(x, y)| x.is_finite() && y.is_finite()),
-                    color.stroke_width(2),
-                ))
-                .map_err(|e| err(e.to_string()))?
-                .label(label.clone())
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
-        }
-        if curves.len() > 1 {
-            chart
-                .configure_series_labels()
-                .background_style(WHITE.mix(0.8))
-                .border_style(BLACK)
-                .label_font(("sans-serif", 15))
-                .draw()
-                .map_err(|e| err(e.to_string()))?;
-        }
-        root.present().map_err(|e| err(e.to_string()))?;
-    }
-    // The bitmap backend picks the format from the extension, hence `NAME.tmp.png`.
-    std::fs::rename(&tmp, path).map_err(|e| DriverError::io(path, e))
+    render(&stem, &fig, false).map(|_| ())
 }
 
 /// The standard plots of a run: area, perimeter, Taylor parameter, velocity and tensions against
@@ -404,6 +356,9 @@ impl Figure for PanelFigure<'_> {
     fn size(&self) -> (u32, u32) {
         let cols = self.cols.max(1);
         let rows = self.panels.len().div_ceil(cols).max(1);
+        if self.panels.len() <= 1 {
+            return (900, 600);
+        }
         (560 * cols as u32, 60 + 420 * rows as u32)
     }
 
