@@ -272,7 +272,7 @@ pub fn figures(g: &Group, sink: &mut Sink) -> Result<(), DriverError> {
 }
 
 fn figure(name: &str, r: &RunData, sink: &mut Sink) -> Result<(), DriverError> {
-    let file = format!("streamlines_{}_ca{}", slug(name), r.ca);
+    let file = format!("streamlines_{}_{}", slug(name), r.tag);
     let slices = read_slices(&r.dir);
     let Some(slice) = slices
         .iter()

@@ -93,7 +93,7 @@ pub fn figures(g: &Group, _cas: &[f64], sink: &mut Sink) -> Result<(), DriverErr
 }
 
 fn figure(name: &str, r: &RunData, sink: &mut Sink) -> Result<(), DriverError> {
-    let file = format!("membrane_sections_{}_ca{}", slug(name), r.ca);
+    let file = format!("membrane_sections_{}_{}", slug(name), r.tag);
     let secs = read_sections(&r.dir);
     if secs.is_empty() {
         sink.skip(

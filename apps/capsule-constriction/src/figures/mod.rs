@@ -38,6 +38,8 @@ pub struct RunData {
     /// Legend label (`Ca = 0.3`, or the directory name when a group has several runs at one
     /// `Ca`).
     pub label: String,
+    /// File-name part of per-run figures (`ca0.3`, or `ca0.3-<directory>` as for the label).
+    pub tag: String,
     /// Capillary number.
     pub ca: f64,
     /// `timeseries.csv` columns by name (empty without the file).
@@ -77,6 +79,7 @@ impl RunData {
             geometry,
             fidelity,
             label: format!("Ca = {ca}"),
+            tag: format!("ca{ca}"),
             ca,
             cols: BTreeMap::new(),
             release: Vec::new(),
@@ -289,8 +292,13 @@ pub fn make_figures(dirs: &[PathBuf], out: &Path, svg: bool) -> Result<FiguresRe
     }
     for r in runs.iter_mut() {
         if count[&(r.geometry.clone(), r.ca.to_bits())] > 1 {
-            let dir = r.dir.file_name().map(|f| f.to_string_lossy().into_owned());
-            r.label = format!("Ca = {} ({})", r.ca, dir.unwrap_or_default());
+            let dir = r
+                .dir
+                .file_name()
+                .map(|f| f.to_string_lossy().into_owned())
+                .unwrap_or_default();
+            r.label = format!("Ca = {} ({dir})", r.ca);
+            r.tag = format!("ca{}-{}", r.ca, slug(&dir));
         }
     }
     let mut cas: Vec<f64> = runs.iter().map(|r| r.ca).collect();
