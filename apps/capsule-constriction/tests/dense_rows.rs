@@ -158,3 +158,26 @@ fn real_channel_release_has_rows_at_the_x_spacing_and_sections() {
     assert!(d.join("sections/membrane_x0.20.vtp").exists());
     let _ = std::fs::remove_dir_all(&d);
 }
+
+#[test]
+fn bad_row_spacing_and_section_lists_are_typed_errors() {
+    use capsule_constriction::DriverError;
+    let load = |set: &str| load_scene(&SceneSource::Preset("S4".into()), None, &[set.into()]);
+    for (set, key) in [
+        ("output.dx=0", "output.dx"),
+        ("output.dx=-0.05", "output.dx"),
+        ("output.sections=[0.0, \"a\"]", "output.sections"),
+        ("output.sections=0.5", "output.sections"),
+    ] {
+        match load(set) {
+            Err(DriverError::InvalidValue { key: k, .. }) => assert_eq!(k, key, "{set}"),
+            other => panic!("{set}: {other:?}"),
+        }
+    }
+    // Integers are numbers; the defaults are the four positions of the study.
+    let s = load("output.sections=[-1, 0, 2.5]").unwrap();
+    assert_eq!(s.output.sections, vec![-1.0, 0.0, 2.5]);
+    let s = load("flow.ca=0.3").unwrap();
+    assert_eq!(s.output.sections, vec![-1.5, 0.0, 1.5, 2.5]);
+    assert!(s.output.dx <= 0.05);
+}
