@@ -270,6 +270,32 @@ fn padded(lo: f64, hi: f64) -> (f64, f64) {
     (lo - pad, hi + pad)
 }
 
+/// The corner of the panel (the quarter of its range) holding the fewest points, for the legend.
+fn legend_corner(p: &Panel, [x0, x1, y0, y1]: [f64; 4]) -> SeriesLabelPosition {
+    let mut count = [0usize; 4];
+    for (x, y) in p.series.iter().flat_map(|s| s.points.iter()) {
+        let (u, v) = ((x - x0) / (x1 - x0), (y - y0) / (y1 - y0));
+        if !(u.is_finite() && v.is_finite()) {
+            continue;
+        }
+        let right = u > 0.5;
+        let upper = v > 0.5;
+        count[usize::from(right) + 2 * usize::from(upper)] += 1;
+    }
+    // Preference on ties: upper right, upper left, lower right, lower left.
+    let order = [
+        (3, SeriesLabelPosition::UpperRight),
+        (2, SeriesLabelPosition::UpperLeft),
+        (1, SeriesLabelPosition::LowerRight),
+        (0, SeriesLabelPosition::LowerLeft),
+    ];
+    order
+        .into_iter()
+        .min_by_key(|(k, _)| count[*k])
+        .map(|(_, pos)| pos)
+        .unwrap_or(SeriesLabelPosition::UpperRight)
+}
+
 /// Draws one panel into `area`.
 pub fn draw_panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
@@ -345,7 +371,7 @@ pub fn draw_panel<DB: DrawingBackend>(
             .background_style(WHITE.mix(0.8))
             .border_style(BLACK)
             .label_font(("sans-serif", 13))
-            .position(SeriesLabelPosition::UpperRight)
+            .position(legend_corner(p, [x0, x1, y0, y1]))
             .draw()
             .map_err(e)?;
     }
