@@ -6,9 +6,9 @@
 //! - the channel walls once, as a quad surface (`walls.vtp`; part 1 of every `membrane.pvd`
 //!   entry), side walls included for a duct;
 //! - flow slices ([`FlowSlice`]): the velocity on a regular `x`-`y` grid in the plane
-//!   `z = z_c` around the capsule, as CSV (`flow/slice_NNNNN.csv`, first line
+//!   `z = z_c` around the capsule, as CSV (`flow/slice_z0_NNNNN.csv`, first line
 //!   `# t=..., x_c=..., z=...`, header `x,y,z,u,v,w`, `nan` outside the fluid) and as a VTK
-//!   structured grid (`flow/slice_NNNNN.vts`, collected in `flow.pvd`).
+//!   structured grid (`flow/slice_z0_NNNNN.vts`, collected in `flow.pvd`).
 
 use std::fmt::Write as _;
 

@@ -20,6 +20,7 @@ pub mod channel_model;
 pub mod display;
 pub mod error;
 pub mod extrema;
+pub mod figures;
 pub mod hold;
 pub mod integrate;
 pub mod lagged;

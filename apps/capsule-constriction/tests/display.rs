@@ -173,12 +173,12 @@ fn a_run_with_flow_slices_writes_them_with_the_snapshots() {
     for f in [
         "walls.vtp",
         "flow.pvd",
-        "flow/slice_00000.csv",
-        "flow/slice_00000.vts",
+        "flow/slice_z0_00000.csv",
+        "flow/slice_z0_00000.vts",
     ] {
         assert!(dir.join(f).exists(), "{f} missing");
     }
-    let csv = std::fs::read_to_string(dir.join("flow/slice_00000.csv")).unwrap();
+    let csv = std::fs::read_to_string(dir.join("flow/slice_z0_00000.csv")).unwrap();
     let mut lines = csv.lines();
     assert!(lines.next().unwrap().starts_with("# t=0.0, x_c="));
     assert_eq!(lines.next().unwrap(), "x,y,z,u,v,w");

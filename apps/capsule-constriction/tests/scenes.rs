@@ -284,7 +284,7 @@ fn bending_law_key_defaults_to_linear_isotropic_and_rejects_unknown_laws() {
 
 /// Every key of the schema, written out: the resolved scene must state
 /// each one explicitly, whatever the preset and the fidelity.
-const SCENE_KEYS: [&str; 55] = [
+const SCENE_KEYS: [&str; 57] = [
     "base",
     "capsule.radius",
     "capsule.x",
@@ -314,10 +314,12 @@ const SCENE_KEYS: [&str; 55] = [
     "name",
     "output.checkpoint_every",
     "output.dt",
+    "output.dx",
     "output.flow_half_length",
     "output.flow_slices",
     "output.flow_spacing",
     "output.plots",
+    "output.sections",
     "output.vtk_degree",
     "output.vtk_every",
     "protocol.hold",

@@ -130,6 +130,14 @@ impl Scene {
                 format!("(0, geometry.length / 2 = {}]", 0.5 * g.length),
             ));
         }
+        pos("output.dx", self.output.dx)?;
+        if let Some(v) = self.output.sections.iter().find(|v| !v.is_finite()) {
+            return Err(DriverError::invalid(
+                "output.sections",
+                v,
+                "a list of finite positions x_c",
+            ));
+        }
 
         // Flow and domain must agree.
         match (self.flow.kind, g.kind == GeometryKind::Unbounded) {
