@@ -104,6 +104,7 @@ pub mod grid;
 mod index;
 pub mod law;
 pub mod legendre;
+pub mod linear;
 pub mod load;
 pub mod resample;
 pub mod rotation;
@@ -115,6 +116,7 @@ pub use error::MembraneError;
 pub use geometry::{Surface, SurfaceCoeffs};
 pub use grid::Grid;
 pub use law::{ConstitutiveLaw, MembraneLaw, NeoHookean, ReferenceSphere, Skalak};
+pub use linear::{DegreeRates, LinearParams, SphereResponse};
 pub use load::{LoadOutput, LoadParams, LoadTerms, MembraneLoad, StrongForm};
 pub use resample::SpectralFilter;
 pub use sht::{
