@@ -266,7 +266,7 @@ impl SphereResponse {
     /// rate (0 at `n = p+1`, absent from the degree-`p` space).
     pub fn effective_rates(&self, n: usize) -> [f64; 3] {
         let r = self.rates(n);
-        if n + 1 <= self.p {
+        if n < self.p {
             let [e0, e1] = block_eigen_real(&r.block);
             [e0, e1, r.toroidal]
         } else {
@@ -366,7 +366,7 @@ impl SphereResponse {
             }
         }
         let xr = std::mem::take(&mut self.rot);
-        self.to_vsh(&xr)?;
+        self.analyze_vector(&xr)?;
         self.rot = xr;
         let p = self.p;
         for n in 1..=p + 1 {
@@ -400,7 +400,7 @@ impl SphereResponse {
         self.vsh[1][0] = 0.0;
         self.vsh[2][0] = 0.0;
         let mut tmp = std::mem::take(&mut self.rot);
-        self.from_vsh(&mut tmp)?;
+        self.synthesize_vector(&mut tmp)?;
         // R (...).
         for c in 0..ncp {
             let v = [tmp[c], tmp[ncp + c], tmp[2 * ncp + c]];
@@ -414,7 +414,7 @@ impl SphereResponse {
 
     /// Vector-SH coefficients `(zeta, eta, chi)` (degree `p+1`, into `self.vsh`) of the
     /// degree-`p` Cartesian field `x = [cx | cy | cz]`.
-    fn to_vsh(&mut self, x: &[f64]) -> Result<(), MembraneError> {
+    fn analyze_vector(&mut self, x: &[f64]) -> Result<(), MembraneError> {
         let ncp = n_coeffs(self.p);
         let grid = self.plan.grid().clone();
         for k in 0..3 {
@@ -482,7 +482,7 @@ impl SphereResponse {
 
     /// The degree-`p` Cartesian coefficients `[cx | cy | cz]` of the field with vector-SH
     /// coefficients `self.vsh` (which must lie in the degree-`p` space, module docs).
-    fn from_vsh(&mut self, out: &mut [f64]) -> Result<(), MembraneError> {
+    fn synthesize_vector(&mut self, out: &mut [f64]) -> Result<(), MembraneError> {
         let ncp = n_coeffs(self.p);
         let grid = self.plan.grid().clone();
         {
@@ -528,7 +528,7 @@ impl SphereResponse {
     /// [`MembraneError::BufferLength`] for a wrong input length.
     pub fn vector_coefficients(&mut self, x: &[f64]) -> Result<[Vec<f64>; 3], MembraneError> {
         check_len("x", x.len(), 3 * n_coeffs(self.p))?;
-        self.to_vsh(x)?;
+        self.analyze_vector(x)?;
         Ok(self.vsh.clone())
     }
 
@@ -547,7 +547,7 @@ impl SphereResponse {
         }
         self.vsh = vsh.clone();
         let mut out = vec![0.0; 3 * n_coeffs(self.p)];
-        self.from_vsh(&mut out)?;
+        self.synthesize_vector(&mut out)?;
         Ok(out)
     }
 
