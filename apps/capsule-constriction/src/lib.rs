@@ -20,6 +20,7 @@ pub mod channel_model;
 pub mod error;
 pub mod extrema;
 pub mod hold;
+pub mod imex;
 pub mod integrate;
 pub mod lagged;
 pub mod mechanics;

@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use crate::error::DriverError;
-use crate::integrate::{StepFailure, Stepper, StepperConfig, StepperState};
+use crate::integrate::{StepFailure, StepperConfig, StepperState};
 use crate::model::VelocityModel;
 use crate::output::{self, Phase, Row};
 use crate::scene::{FlowKind, Scene, scene_to_toml};
@@ -253,7 +253,8 @@ fn drive(
         norm_scale: model.error_scale(),
     };
     let global_every = u64::from(r.global_every);
-    let mut stepper = Stepper::new(cfg, ns);
+    let mut stepper = crate::imex::Integrator::for_scene(&scene, cfg, ns)?;
+    log.line(&stepper.describe());
     let mut hold_frame = crate::hold::HoldFrame::new(shape.n_lat - 1)?;
     let mut xbuf = vec![0.0; n];
     let shear = scene.flow.kind == FlowKind::Shear;
@@ -629,11 +630,11 @@ fn make_summary(ck: &Checkpoint, model: &dyn VelocityModel, x0: f64, wall: f64) 
 
 /// One full time step of a scene, repeatable: for benches and stiffness measurements.
 ///
-/// Holds the scene's model, a Bogacki-Shampine stepper with a *fixed* step size `h`
+/// Holds the scene's model, the scene's integrator (`resolution.integrator`) with a *fixed* step size `h`
 /// (`dt_min = dt_max = h`, tolerance so loose that every step is accepted) and the state.
 pub struct StepHarness {
     model: Box<dyn VelocityModel>,
-    stepper: Stepper,
+    stepper: crate::imex::Integrator,
     st: StepperState,
     state: Vec<f64>,
     xbuf: Vec<f64>,
@@ -658,7 +659,7 @@ impl StepHarness {
             norm_scale: 1.0,
         };
         Ok(StepHarness {
-            stepper: Stepper::new(cfg, state.len()),
+            stepper: crate::imex::Integrator::for_scene(scene, cfg, state.len())?,
             st: StepperState::new(0.0, h),
             state,
             xbuf: vec![0.0; x.len()],

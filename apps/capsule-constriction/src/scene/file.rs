@@ -97,6 +97,8 @@ pub struct ResolutionFile {
     pub wall_skip_distance: Option<f64>,
     /// Unbounded scenes: use the GGEM split instead of the plain free-space Stokeslet.
     pub unbounded_split: Option<bool>,
+    /// Time integrator: `explicit` or `imex`.
+    pub integrator: Option<super::IntegratorKind>,
 }
 
 /// Hold-then-release protocol (docs/model.md, Run protocol) and run length.

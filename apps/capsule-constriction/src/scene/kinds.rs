@@ -69,6 +69,18 @@ impl BendingLawKind {
     }
 }
 
+/// Time integrator (`resolution.integrator`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum IntegratorKind {
+    /// Explicit adaptive Bogacki-Shampine 3(2) (`crate::integrate`).
+    #[default]
+    Explicit,
+    /// Implicit-explicit ARK3(2)4L[2]SA with the linearized membrane response implicit
+    /// (`crate::imex`).
+    Imex,
+}
+
 /// The allowed spellings of an enumerated key, or `None` for a free-form one.
 pub(super) fn enum_choices(key: &str) -> Option<Vec<&'static str>> {
     Some(match key {
@@ -78,6 +90,7 @@ pub(super) fn enum_choices(key: &str) -> Option<Vec<&'static str>> {
         "flow.kind" => vec!["shear", "channel"],
         "membrane.law" => vec!["neo-hookean", "skalak"],
         "membrane.bending" => vec!["linear-isotropic", "helfrich"],
+        "resolution.integrator" => vec!["explicit", "imex"],
         "base" => super::presets::SCENE_PRESETS.to_vec(),
         _ => return None,
     })

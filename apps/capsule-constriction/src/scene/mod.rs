@@ -34,7 +34,7 @@ mod sections;
 mod validate;
 
 pub use file::{CapsuleFile, ProtocolFile, ResolutionFile, SceneFile};
-pub use kinds::{BendingLawKind, FlowKind, GeometryKind, LawKind, SpanwiseKind};
+pub use kinds::{BendingLawKind, FlowKind, GeometryKind, IntegratorKind, LawKind, SpanwiseKind};
 pub use load::{SceneSource, load_scene, scene_to_toml};
 pub use overrides::{closest_key, parse_override, scene_keys};
 pub use presets::{Fidelity, SCENE_PRESETS};

@@ -68,6 +68,7 @@ impl Fidelity {
             global_every: 1,
             wall_skip_distance: 2.0,
             unbounded_split: false,
+            integrator: super::IntegratorKind::Explicit,
         }
     }
 

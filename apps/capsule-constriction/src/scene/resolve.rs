@@ -63,6 +63,7 @@ fn resolve_resolution(
         global_every: r.global_every.unwrap_or(f.global_every),
         wall_skip_distance: r.wall_skip_distance.unwrap_or(f.wall_skip_distance),
         unbounded_split: r.unbounded_split.unwrap_or(f.unbounded_split),
+        integrator: r.integrator.unwrap_or(f.integrator),
     }
 }
 

@@ -93,6 +93,9 @@ pub struct ResolutionConfig {
     /// Unbounded scenes: use the GGEM split (local + free-space smooth part, which
     /// `global_every` can lag) instead of the plain free-space Stokeslet.
     pub unbounded_split: bool,
+    /// Time integrator: explicit Bogacki-Shampine, or IMEX with the linearized membrane
+    /// response implicit (docs/method.md, Time stepping).
+    pub integrator: super::IntegratorKind,
 }
 
 /// Hold-then-release protocol (docs/model.md, Run protocol) and run length.
