@@ -223,8 +223,7 @@ impl ImexStepper {
             }
             let err = if ok {
                 for k in 0..n {
-                    self.rhs[k] =
-                        self.ynew[k] - y[k] - 0.5 * h * (self.f[0][k] + self.f[S - 1][k]);
+                    self.rhs[k] = self.ynew[k] - y[k] - 0.5 * h * (self.f[0][k] + self.f[S - 1][k]);
                 }
                 self.op
                     .solve(h * GAMMA, &self.rhs, &mut self.ys)
@@ -417,7 +416,10 @@ mod tests {
         let e = exact(1.0);
         let d: Vec<f64> = y.iter().zip(&e).map(|(a, b)| a - b).collect();
         let v = s.op.vector_coefficients(&d).unwrap();
-        let (ia, ib) = (membrane_sh::coeff_index(1, 0), membrane_sh::coeff_index(6, -3));
+        let (ia, ib) = (
+            membrane_sh::coeff_index(1, 0),
+            membrane_sh::coeff_index(6, -3),
+        );
         ([v[2][ia].abs(), v[2][ib].abs()], st.accepted, mu)
     }
 
