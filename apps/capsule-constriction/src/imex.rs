@@ -79,12 +79,6 @@ const AI: [[f64; S]; S] = [
 /// Stage times.
 const C: [f64; S] = [0.0, 0.5, 2.0 / 3.0, 0.5, 1.0];
 
-/// The tableaux as `(aE, aI, gamma, c)`: `aE` strictly lower, `aI` strictly lower with the
-/// diagonal `gamma` on stages 2 to 5; the weights of both are their last rows.
-pub fn tableaux() -> ([[f64; S]; S], [[f64; S]; S], f64, [f64; S]) {
-    (AE, AI, GAMMA, C)
-}
-
 /// The linearization of a scene's membrane (`membrane_sh::linear`): stress-free radius, `Gs`
 /// as the model takes it (`mu gdot a / Ca` in shear, `mu U / Ca` in a channel), `K = 3 Gs`
 /// (neo-Hookean) or `Gs (1 + 2C)` (Skalak), `Gb = Cb a^2 Gs`, viscosity 1.
