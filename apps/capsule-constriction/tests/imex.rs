@@ -193,3 +193,83 @@ fn imex_run_resumes_bit_for_bit() {
     let _ = std::fs::remove_dir_all(&d1);
     let _ = std::fs::remove_dir_all(&d2);
 }
+
+#[test]
+#[ignore = "measurement near the top degree, prints the numbers quoted in docs/performance.md"]
+fn top_degree_rates_of_the_discrete_model() {
+    // `cargo test --profile ci -p capsule-constriction --test imex top_degree -- --ignored
+    // --nocapture`. p = 16: the full blocks at n = 10 .. p-1 (as in the default-suite test), then
+    // the W-only modes n = p, p+1 and the toroidal n = p against the operator's projected rates.
+    let s = scene(&["resolution.sh_degree=16", "flow.ca=0.1"]);
+    for n in [10usize, 12, 14, 15] {
+        let dev = rate_deviation(&s, &[(n, 1)]);
+        println!("n = {n}: worst relative deviation {dev:.3e}");
+        // Measured 1e-6 .. 5e-6: the discretization is still spectrally accurate here.
+        assert!(dev < 1e-4, "n = {n}: {dev:e}");
+    }
+    let p = 16usize;
+    let gdot = s.flow.shear_rate;
+    let lp = linear_params(&s);
+    let mut op = SphereResponse::new(p, lp).unwrap();
+    let mut model = build_model(&s).unwrap();
+    let (_, x0) = initial_positions(&s);
+    let mut s0 = vec![0.0; model.state_len(x0.len() / 3)];
+    model.to_state(&x0, &mut s0).unwrap();
+    let nc = n_coeffs(p + 1);
+    let cases = [
+        (p, true, 1i64),
+        (p, false, 1),
+        (p + 1, true, 0),
+        (p + 1, true, 1),
+        (p + 1, true, -5),
+        (p + 1, true, 12),
+        (p + 1, true, 17),
+        (p + 1, true, -17),
+    ];
+    for (n, w_mode, m) in cases {
+        let nn = n as f64;
+        let l = nn * (nn + 1.0);
+        let mut v = [vec![0.0; nc], vec![0.0; nc], vec![0.0; nc]];
+        let i = coeff_index(n, m);
+        if w_mode {
+            v[0][i] = nn;
+            v[1][i] = 1.0;
+        } else {
+            v[2][i] = 1.0;
+        }
+        let w = op.cartesian_coefficients(&v).unwrap();
+        let eps = 1e-5;
+        let mut c = Vec::new();
+        for sgn in [eps, -eps] {
+            let st: Vec<f64> = s0.iter().zip(&w).map(|(a, b)| a + sgn * b).collect();
+            let mut x = vec![0.0; x0.len()];
+            model.to_grid(&st, &mut x).unwrap();
+            let mut u = vec![0.0; x.len()];
+            model.velocity(0.0, &x, &mut u, true).unwrap();
+            for j in 0..x.len() / 3 {
+                u[3 * j] -= gdot * x[3 * j + 1];
+            }
+            let mut cu = vec![0.0; st.len()];
+            model.to_state(&u, &mut cu).unwrap();
+            c.push(cu);
+        }
+        let d: Vec<f64> = c[0]
+            .iter()
+            .zip(&c[1])
+            .map(|(a, b)| (a - b) / (2.0 * eps))
+            .collect();
+        let got = op.vector_coefficients(&d).unwrap();
+        let r = op.effective_rates(n);
+        let (model_rate, op_rate) = if w_mode {
+            ((nn * got[0][i] + l * got[1][i]) / (nn * nn + l), r[0])
+        } else {
+            (got[2][i], r[2])
+        };
+        let name = if w_mode { "W" } else { "X" };
+        println!("{name}_{n} m {m}: model {model_rate:.6e}, operator {op_rate:.6e}");
+        if n == p {
+            // Degree p is still resolved (measured 2e-6 relative).
+            assert!((model_rate - op_rate).abs() < 1e-4 * op_rate.abs());
+        }
+    }
+}
