@@ -284,7 +284,7 @@ fn bending_law_key_defaults_to_linear_isotropic_and_rejects_unknown_laws() {
 
 /// Every key of the schema, written out: the resolved scene must state
 /// each one explicitly, whatever the preset and the fidelity.
-const SCENE_KEYS: [&str; 49] = [
+const SCENE_KEYS: [&str; 50] = [
     "base",
     "capsule.radius",
     "capsule.x",
@@ -330,6 +330,7 @@ const SCENE_KEYS: [&str; 49] = [
     "resolution.global_nx",
     "resolution.global_ny",
     "resolution.global_nz",
+    "resolution.integrator",
     "resolution.rtol",
     "resolution.sh_degree",
     "resolution.unbounded_split",
