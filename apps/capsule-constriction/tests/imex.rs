@@ -124,7 +124,7 @@ fn imex_is_stable_and_converges_where_explicit_stepping_blows_up() {
     // error against an explicit run at h = 0.0075 (well inside the explicit limit, error
     // (0.0075/0.03)^3 ~ 1/64 of IMEX's at 0.03 for equal constants) must fall by > 3x per
     // halving of h: order > 1.6 (measured 3.7, order 1.9: the stiff modes driven by the
-    // explicit remainder converge at about second order, see `imex`'s unit tests).
+    // explicit remainder converge at reduced order, see `imex`'s unit tests).
     let base = ["resolution.sh_degree=8", "flow.ca=0.05"];
     let ex = scene(&base);
     let mut im_sets = base.to_vec();
