@@ -96,6 +96,11 @@
 //! moments (`LoadOutput::moment_major >= moment_minor`) are positive where the surface is more
 //! curved than the reference. No bending law (`None`) is `Cb = 0`: nothing of bending is
 //! allocated or computed.
+//!
+//! **Linearized response** ([`linear`]): the rate of small displacements of the stress-free
+//! sphere in Stokes flow (viscosity ratio 1), per vector spherical harmonic `(zeta Y r, eta
+//! grad_1 Y, chi r x grad_1 Y)` of the unit sphere, as an operator on the Cartesian
+//! coefficient sets `[cx | cy | cz]`; rates are negative for decay.
 
 pub mod bending;
 pub mod error;
