@@ -30,7 +30,7 @@
 //! explicit first stage never enters an implicit sum, so the stage values of stiff modes sit
 //! on their slow manifold), and both tableaux are stiffly accurate (`y' = Y_5`), so a stiff mode
 //! driven by the explicit remainder keeps the accuracy of its stage values. (The
-//! Kennedy-Carpenter pair ARK3(2)4L[2]SA was tried first: its final combination differs from
+//! Kennedy-Carpenter pair `ARK3(2)4L[2]SA` was tried first: its final combination differs from
 //! its last stage in the explicit part, and on a stiff forced test mode it lost all accuracy,
 //! 100 % error at `h |A| = 31`.) `F_5 = f(y')` is the next step's `F_1`: four model evaluations
 //! per step against three for Bogacki-Shampine. `F_1` is kept in [`StepperState::fsal`]
@@ -282,7 +282,7 @@ impl Integrator {
     /// of the scene's degree).
     ///
     /// # Errors
-    /// [`DriverError::Invalid`] when IMEX is asked for a state that is not `3 (p+1)^2`
+    /// [`DriverError::InvalidValue`] when IMEX is asked for a state that is not `3 (p+1)^2`
     /// coefficients; errors of the operator's construction.
     pub fn for_scene(scene: &Scene, cfg: StepperConfig, n: usize) -> Result<Self, DriverError> {
         match scene.resolution.integrator {

@@ -76,7 +76,7 @@ pub enum IntegratorKind {
     /// Explicit adaptive Bogacki-Shampine 3(2) (`crate::integrate`).
     #[default]
     Explicit,
-    /// Implicit-explicit ARK3(2)4L[2]SA with the linearized membrane response implicit
+    /// Implicit-explicit ARS(4,4,3) with the linearized membrane response implicit
     /// (`crate::imex`).
     Imex,
 }
