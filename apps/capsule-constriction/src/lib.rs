@@ -22,6 +22,7 @@ pub mod error;
 pub mod extrema;
 pub mod figures;
 pub mod hold;
+pub mod imex;
 pub mod integrate;
 pub mod lagged;
 pub mod mechanics;

@@ -96,6 +96,11 @@
 //! moments (`LoadOutput::moment_major >= moment_minor`) are positive where the surface is more
 //! curved than the reference. No bending law (`None`) is `Cb = 0`: nothing of bending is
 //! allocated or computed.
+//!
+//! **Linearized response** ([`linear`]): the rate of small displacements of the stress-free
+//! sphere in Stokes flow (viscosity ratio 1), per vector spherical harmonic `(zeta Y r, eta
+//! grad_1 Y, chi r x grad_1 Y)` of the unit sphere, as an operator on the Cartesian
+//! coefficient sets `[cx | cy | cz]`; rates are negative for decay.
 
 pub mod bending;
 pub mod error;
@@ -104,6 +109,7 @@ pub mod grid;
 mod index;
 pub mod law;
 pub mod legendre;
+pub mod linear;
 pub mod load;
 pub mod resample;
 pub mod rotation;
@@ -115,6 +121,7 @@ pub use error::MembraneError;
 pub use geometry::{Surface, SurfaceCoeffs};
 pub use grid::Grid;
 pub use law::{ConstitutiveLaw, MembraneLaw, NeoHookean, ReferenceSphere, Skalak};
+pub use linear::{DegreeRates, LinearParams, SphereResponse};
 pub use load::{LoadOutput, LoadParams, LoadTerms, MembraneLoad, StrongForm};
 pub use resample::SpectralFilter;
 pub use sht::{
