@@ -278,6 +278,8 @@ impl ImexStepper {
 }
 
 /// The integrator a scene selects (`resolution.integrator`).
+// One value per run: the size difference of the variants costs nothing.
+#[allow(clippy::large_enum_variant)]
 pub enum Integrator {
     /// Explicit Bogacki-Shampine.
     Explicit(Stepper),
