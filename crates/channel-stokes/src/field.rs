@@ -11,17 +11,34 @@
 //! e^{i kx (x - x0)}]` (`w_m = 2` for `0 < m < nx/2`), cost `O(nx ny nz)` per point; local
 //! evaluation is Lagrange in `x` and the full Chebyshev interpolants in `eta` and `zeta`,
 //! `O(p ny nz)` per point.
+//!
+//! Non-uniform FFT evaluation ([`Interpolation::Nufft`], module `nufft`) computes the same sum
+//! to a requested tolerance: an oversampled fine grid of the field (built once per field and
+//! tolerance, `O(ny n log n)`), then `O(w^2 ny)` per point (duct: `O(w ny nz)`), `w` the kernel
+//! width, parallel over points.
 
 use crate::grid::Grid;
+use crate::nufft::FineCache;
 use crate::{ChannelError, cheb};
+use rayon::prelude::*;
 use realfft::num_complex::Complex64;
 
 /// How velocities are evaluated off the grid.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub enum Interpolation {
-    /// Exact spectral sum (slow: `O(nx nz ny)` per point).
+    /// Exact spectral sum (slow: `O(nx nz ny)` per point): the reference.
     #[default]
     Spectral,
+    /// The spectral sum by a type-2 non-uniform FFT in the Fourier directions (exponential of
+    /// semicircle kernel, upsampling 2, `w = ceil(log10(1/tol)) + 1` points per direction) and
+    /// the exact Chebyshev cardinal functions across the walls: error about `tol` relative to
+    /// the field's coefficient sum (measured in the crate's tests); `O(w^2 ny)` per point after
+    /// a fine-grid transform once per solved field; parallel over points, the same numbers for
+    /// any thread count.
+    Nufft {
+        /// Requested relative accuracy, `0 < tol < 1` (clamped to `1e-15`).
+        tol: f64,
+    },
     /// Lagrange interpolation through `order` (even, >= 2) grid planes in `x` and in `z`,
     /// Chebyshev in `eta`: `O(order^2 ny)` per point; error measured in docs/validation.md.
     Local {
@@ -41,6 +58,8 @@ pub struct ChannelField {
     pub(crate) phys: [Vec<f64>; 4],
     /// Mean pressure gradient `[dP/dx, dP/dz]` of the solve.
     pub(crate) gradient: [f64; 2],
+    /// Fine grid of [`Interpolation::Nufft`] (built on first use; stale after a new solve).
+    fine: FineCache,
 }
 
 impl ChannelField {
@@ -55,8 +74,14 @@ impl ChannelField {
             spec: std::array::from_fn(|_| vec![Complex64::default(); ns]),
             phys: std::array::from_fn(|_| vec![0.0; n]),
             gradient: [0.0; 2],
+            fine: FineCache::default(),
             grid,
         }
+    }
+
+    /// Marks derived data stale: called before the solver overwrites the coefficients.
+    pub(crate) fn invalidate(&mut self) {
+        self.fine.invalidate();
     }
 
     /// The grid.
@@ -113,6 +138,9 @@ impl ChannelField {
                 got: out.len(),
             });
         }
+        if let Interpolation::Nufft { tol } = how {
+            return self.nufft_into(targets, out, tol);
+        }
         let g = &self.grid;
         let mut l = vec![0.0; g.ny];
         let mut lz = vec![0.0; if g.is_duct() { g.nz } else { 0 }];
@@ -145,16 +173,85 @@ impl ChannelField {
                 }
                 cheb::cardinal_into(&g.zeta, zeta.clamp(-1.0, 1.0), &mut lz);
                 *o = match how {
-                    Interpolation::Spectral => self.duct_spectral_at(t, &l, &lz, &mut ex),
                     Interpolation::Local { order } => self.duct_local_at(t, &l, &lz, order.max(2)),
+                    _ => self.duct_spectral_at(t, &l, &lz, &mut ex),
                 };
                 continue;
             }
             *o = match how {
-                Interpolation::Spectral => self.spectral_at(t, &l, &mut ex, &mut ez),
                 Interpolation::Local { order } => self.local_at(t, &l, order.max(2)),
+                _ => self.spectral_at(t, &l, &mut ex, &mut ez),
             };
         }
+        Ok(())
+    }
+
+    /// Mapped coordinates `[eta, zeta]` of target `i` (`zeta` = 0 for a periodic channel),
+    /// clamped to the walls when within round-off of them.
+    fn mapped_coordinates(&self, i: usize, t: &[f64; 3]) -> Result<[f64; 2], ChannelError> {
+        let g = &self.grid;
+        if let Some(k) = t.iter().position(|v| !v.is_finite()) {
+            return Err(ChannelError::NonFinite {
+                name: "targets",
+                index: 3 * i + k,
+            });
+        }
+        let eta = g.eta_of(t[0], t[1]);
+        let zeta = if g.is_duct() {
+            2.0 * t[2] / g.depth
+        } else {
+            0.0
+        };
+        // Points on the walls up to round-off are accepted and clamped.
+        if eta.abs() > 1.0 + 1e-10 || zeta.abs() > 1.0 + 1e-10 {
+            return Err(ChannelError::OutsideChannel {
+                index: i,
+                point: *t,
+            });
+        }
+        Ok([eta.clamp(-1.0, 1.0), zeta.clamp(-1.0, 1.0)])
+    }
+
+    /// [`Interpolation::Nufft`]: checks every target, then evaluates them in parallel chunks.
+    fn nufft_into(
+        &self,
+        targets: &[[f64; 3]],
+        out: &mut [[f64; 3]],
+        tol: f64,
+    ) -> Result<(), ChannelError> {
+        if !(tol > 0.0 && tol < 1.0) {
+            return Err(ChannelError::InvalidParameter {
+                name: "tol",
+                got: tol,
+                expected: "0 < tol < 1",
+            });
+        }
+        let mapped = targets
+            .iter()
+            .enumerate()
+            .map(|(i, t)| self.mapped_coordinates(i, t))
+            .collect::<Result<Vec<_>, _>>()?;
+        let g = &self.grid;
+        // Chunks of a fixed size: each target is computed alone, in a fixed order.
+        const CHUNK: usize = 32;
+        self.fine.with(g, &self.spec, tol.max(1e-15), |fine| {
+            out.par_chunks_mut(CHUNK)
+                .zip(targets.par_chunks(CHUNK))
+                .zip(mapped.par_chunks(CHUNK))
+                .for_each(|((o, t), e)| {
+                    let mut l = vec![0.0; g.ny];
+                    let mut lz = vec![0.0; if g.is_duct() { g.nz } else { 0 }];
+                    for ((o, t), e) in o.iter_mut().zip(t).zip(e) {
+                        cheb::cardinal_into(&g.eta, e[0], &mut l);
+                        *o = if g.is_duct() {
+                            cheb::cardinal_into(&g.zeta, e[1], &mut lz);
+                            fine.duct_at(g, t, &l, &lz)
+                        } else {
+                            fine.channel_at(g, t, &l)
+                        };
+                    }
+                });
+        });
         Ok(())
     }
 

@@ -80,6 +80,7 @@ mod grid;
 mod krylov;
 mod mapped;
 mod mode_loop;
+mod nufft;
 mod params;
 mod solver;
 mod spread;

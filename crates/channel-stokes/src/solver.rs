@@ -263,6 +263,7 @@ impl ChannelSolver {
     /// flux.
     pub fn solve(&mut self, flux: f64) -> Result<SolveInfo, ChannelError> {
         let ny = self.grid.ny;
+        self.field.invalidate();
         for c in 0..3 {
             self.rhs[c].copy_from_slice(&self.force[c]);
         }
