@@ -6,7 +6,7 @@
 //! (~2.3 GB of factors); `CHANNEL_BENCH_DUCT_ONLY=1` skips the channel rows.
 
 use channel_geometry::{Channel, Spanwise, WallProfile};
-use channel_stokes::{ChannelSolver, ChannelSolverParams};
+use channel_stokes::{ChannelSolver, ChannelSolverParams, Interpolation};
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::f64::consts::PI;
 use std::sync::Arc;
@@ -79,6 +79,9 @@ fn duct() -> Arc<Channel> {
 }
 
 fn bench_duct(c: &mut Criterion) {
+    if std::env::var_os("CHANNEL_BENCH_EVAL_ONLY").is_some() {
+        return;
+    }
     let mut g = c.benchmark_group("channel-stokes");
     g.sample_size(10)
         .measurement_time(Duration::from_secs(3))
@@ -157,7 +160,9 @@ fn bench_duct(c: &mut Criterion) {
 }
 
 fn bench(c: &mut Criterion) {
-    if std::env::var_os("CHANNEL_BENCH_DUCT_ONLY").is_some() {
+    if std::env::var_os("CHANNEL_BENCH_DUCT_ONLY").is_some()
+        || std::env::var_os("CHANNEL_BENCH_EVAL_ONLY").is_some()
+    {
         return;
     }
     let mut g = c.benchmark_group("channel-stokes");
@@ -242,9 +247,87 @@ fn bench(c: &mut Criterion) {
 
 // No plots: the workspace's plotters is built without system fonts (ab_glyph), so
 // criterion's plotters backend cannot draw text (FontUnavailable).
+/// 1250 points of a unit sphere at `(-9, 0.4, 0.3)` (a degree-24 capsule's 25 x 50 grid).
+fn capsule_points() -> Vec<[f64; 3]> {
+    let mut p = Vec::with_capacity(1250);
+    for i in 0..25 {
+        let th = PI * (i as f64 + 0.5) / 25.0;
+        for k in 0..50 {
+            let ph = 2.0 * PI * k as f64 / 50.0;
+            p.push([
+                -9.0 + th.sin() * ph.cos(),
+                0.4 + th.sin() * ph.sin(),
+                0.3 + th.cos(),
+            ]);
+        }
+    }
+    p
+}
+
+/// `eval_*`: velocity at 1250 capsule points against one flat solve on the same grid, side by
+/// side: the exact spectral sum (`eval_spectral`), the non-uniform FFT per solve (fine grid
+/// rebuilt each time: `eval_nufft_<tol>_t<threads>`) and from a cached fine grid
+/// (`eval_nufft_cached`). `CHANNEL_BENCH_EVAL_ONLY=1` runs only these rows.
+fn bench_eval(c: &mut Criterion) {
+    if std::env::var_os("CHANNEL_BENCH_DUCT_ONLY").is_some() {
+        return;
+    }
+    let mut g = c.benchmark_group("channel-stokes");
+    g.sample_size(10)
+        .measurement_time(Duration::from_secs(3))
+        .warm_up_time(Duration::from_millis(500));
+    let pts = capsule_points();
+    let mut out = vec![[0.0; 3]; pts.len()];
+    for (nx, ny, nz) in [(48, 17, 24), (128, 33, 64)] {
+        let tag = format!("{nx}x{ny}x{nz}");
+        for threads in [1usize, 2] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            let p = ChannelSolverParams {
+                nx,
+                ny,
+                nz,
+                parallel: threads > 1,
+                ..Default::default()
+            };
+            let mut s = ChannelSolver::new(channel(false), p).unwrap();
+            forcing(&mut s, 1.0);
+            g.bench_function(format!("eval_flat_solve_t{threads}/{tag}"), |b| {
+                b.iter(|| pool.install(|| s.solve(56.0).unwrap()))
+            });
+            let mut field = s.field().clone();
+            if threads == 1 {
+                g.bench_function(format!("eval_spectral/{tag}"), |b| {
+                    b.iter(|| {
+                        field
+                            .velocity_into(&pts, &mut out, Interpolation::Spectral)
+                            .unwrap()
+                    })
+                });
+            }
+            for tol in [1e-6, 1e-9, 1e-12] {
+                let how = Interpolation::Nufft { tol };
+                g.bench_function(format!("eval_nufft_{tol:e}_t{threads}/{tag}"), |b| {
+                    b.iter(|| {
+                        field.clear_evaluation_cache();
+                        pool.install(|| field.velocity_into(&pts, &mut out, how).unwrap())
+                    })
+                });
+            }
+            let how = Interpolation::Nufft { tol: 1e-9 };
+            g.bench_function(format!("eval_nufft_cached_1e-9_t{threads}/{tag}"), |b| {
+                b.iter(|| pool.install(|| field.velocity_into(&pts, &mut out, how).unwrap()))
+            });
+        }
+    }
+    g.finish();
+}
+
 criterion_group! {
     name = benches;
     config = Criterion::default().without_plots();
-    targets = bench, bench_duct
+    targets = bench, bench_duct, bench_eval
 }
 criterion_main!(benches);

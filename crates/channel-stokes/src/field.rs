@@ -84,6 +84,13 @@ impl ChannelField {
         self.fine.invalidate();
     }
 
+    /// Marks the cached fine grid of [`Interpolation::Nufft`] stale, so that the next
+    /// evaluation rebuilds it (what follows every solve): for benches of the per-solve cost.
+    #[doc(hidden)]
+    pub fn clear_evaluation_cache(&mut self) {
+        self.invalidate();
+    }
+
     /// The grid.
     pub fn grid(&self) -> &Grid {
         &self.grid
@@ -240,14 +247,16 @@ impl ChannelField {
                 .zip(mapped.par_chunks(CHUNK))
                 .for_each(|((o, t), e)| {
                     let mut l = vec![0.0; g.ny];
-                    let mut lz = vec![0.0; if g.is_duct() { g.nz } else { 0 }];
+                    let duct = g.is_duct();
+                    let mut lz = vec![0.0; if duct { g.nz } else { 0 }];
+                    let mut acc = vec![0.0; 3 * g.ny * if duct { g.nz } else { 1 }];
                     for ((o, t), e) in o.iter_mut().zip(t).zip(e) {
                         cheb::cardinal_into(&g.eta, e[0], &mut l);
-                        *o = if g.is_duct() {
+                        *o = if duct {
                             cheb::cardinal_into(&g.zeta, e[1], &mut lz);
-                            fine.duct_at(g, t, &l, &lz)
+                            fine.duct_at(g, t, &l, &lz, &mut acc)
                         } else {
-                            fine.channel_at(g, t, &l)
+                            fine.channel_at(g, t, &l, &mut acc)
                         };
                     }
                 });

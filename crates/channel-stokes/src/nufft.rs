@@ -133,14 +133,21 @@ pub(crate) struct FineGrid {
     valid: bool,
     kernel: EsKernel,
     nfx: usize,
-    /// Fine points in `z` (periodic channel; 1 for `nz = 1`; the duct's Chebyshev `nz`).
+    /// Fine points in `z` (periodic channel; 1 for `nz = 1` and for the duct).
     nfz: usize,
+    /// Values per fine node: `3 ny` (channel), `3 ny nz` (duct).
+    per_node: usize,
     inv_hat_x: Vec<f64>,
     inv_hat_z: Vec<f64>,
     bx: Arc<dyn Fft<f64>>,
-    cz: Option<Arc<dyn ComplexToReal<f64>>>,
-    /// Channel: `data[c][(j * nfx + ix) * nfz + iz]`; duct: `data[c][(j * nz + k) * nfx + ix]`.
-    data: [Vec<f64>; 3],
+    /// c2r in `z` (channel, `nz > 1`) or in `x` (duct).
+    cr: Option<Arc<dyn ComplexToReal<f64>>>,
+    /// Stage 1 of a build: channel `x`-transformed lines `[c][j][ix][q]` (`q < nz/2 + 1`);
+    /// duct the fine `x` lines `[c][j][k][ix]` (real parts in `re`).
+    lines: Vec<Complex64>,
+    /// Fine values, all components and Chebyshev nodes of a fine node contiguous: channel
+    /// `data[(ix * nfz + iz) * 3 ny + c ny + j]`, duct `data[ix * 3 ny nz + (c ny + j) nz + k]`.
+    data: Vec<f64>,
 }
 
 /// Interior-mutable cache of a field's fine grid (rebuilt when the tolerance or the field
@@ -215,19 +222,15 @@ impl FineGrid {
             vec![1.0]
         };
         let mut rp = RealFftPlanner::<f64>::new();
-        let (bx, cz, len) = if duct {
-            let rx = rp.plan_fft_inverse(nfx);
-            (
-                FftPlanner::new().plan_fft_inverse(nfx),
-                Some(rx),
-                grid.ny * grid.nz * nfx,
-            )
+        let cr = if duct {
+            Some(rp.plan_fft_inverse(nfx))
         } else {
-            (
-                FftPlanner::new().plan_fft_inverse(nfx),
-                (nfz > 1).then(|| rp.plan_fft_inverse(nfz)),
-                grid.ny * nfx * nfz,
-            )
+            (nfz > 1).then(|| rp.plan_fft_inverse(nfz))
+        };
+        let (per_node, nlines) = if duct {
+            (3 * grid.ny * grid.nz, 3 * grid.ny * grid.nz * (nfx / 2 + 1))
+        } else {
+            (3 * grid.ny, 3 * grid.ny * (grid.nz / 2 + 1) * nfx)
         };
         Self {
             tol,
@@ -235,56 +238,112 @@ impl FineGrid {
             kernel,
             nfx,
             nfz,
+            per_node,
             inv_hat_x,
             inv_hat_z,
-            bx,
-            cz,
-            data: std::array::from_fn(|_| vec![0.0; len]),
+            bx: FftPlanner::new().plan_fft_inverse(nfx),
+            cr,
+            lines: vec![Complex64::default(); nlines],
+            data: vec![0.0; per_node * nfx * nfz],
         }
     }
 
-    /// Deconvolves, zero-pads and transforms the coefficients to the fine grid, one task per
-    /// (component, Chebyshev plane).
+    fn scratch_len(&self) -> usize {
+        self.bx
+            .get_inplace_scratch_len()
+            .max(self.cr.as_ref().map_or(0, |p| p.get_scratch_len()))
+    }
+
+    /// Deconvolves, zero-pads and transforms the coefficients to the fine grid: stage 1 one
+    /// task per (component, Chebyshev plane), stage 2 one task per fine `x` plane (each task
+    /// writes its own slice: the result does not depend on the thread count).
     fn build(&mut self, grid: &Grid, spec: &[Vec<Complex64>; 3]) {
-        let plane = if grid.is_duct() {
-            grid.nz * self.nfx
-        } else {
-            self.nfx * self.nfz
-        };
+        let mut lines = std::mem::take(&mut self.lines);
         let mut data = std::mem::take(&mut self.data);
         let this = &*self;
-        for (c, d) in data.iter_mut().enumerate() {
-            d.par_chunks_mut(plane)
+        let scr = this.scratch_len();
+        let (ny, nfx) = (grid.ny, this.nfx);
+        if grid.is_duct() {
+            let nz = grid.nz;
+            let nfxc = nfx / 2 + 1;
+            // Stage 1: deconvolved, zero-padded half spectra `[c][j][k][m]`.
+            lines
+                .par_chunks_mut(nz * nfxc)
                 .enumerate()
-                .for_each_init(Vec::new, |work, (j, out)| {
-                    if grid.is_duct() {
-                        this.duct_plane(grid, &spec[c], j, out, work);
-                    } else {
-                        this.channel_plane(grid, &spec[c], j, out, work);
+                .for_each(|(cj, out)| this.duct_spectra(grid, &spec[cj / ny], cj % ny, out));
+            // Stage 2: c2r per line, then the values of fine plane `ix` gathered.
+            let mut fine = vec![0.0; 3 * ny * nz * nfx];
+            fine.par_chunks_mut(nfx)
+                .zip(lines.par_chunks_mut(nfxc))
+                .for_each_init(
+                    || vec![Complex64::default(); scr],
+                    |fscr, (out, line)| {
+                        line[0].im = 0.0;
+                        this.cr
+                            .as_ref()
+                            .expect("the duct plans a c2r in x")
+                            .process_with_scratch(line, out, fscr)
+                            .expect("c2r lengths are planned");
+                    },
+                );
+            let per = this.per_node;
+            data.par_chunks_mut(per).enumerate().for_each(|(ix, d)| {
+                for (i, v) in d.iter_mut().enumerate() {
+                    *v = fine[i * nfx + ix];
+                }
+            });
+        } else {
+            let nzc = grid.nz / 2 + 1;
+            lines.par_chunks_mut(nzc * nfx).enumerate().for_each_init(
+                || vec![Complex64::default(); nfx + scr],
+                |work, (cj, out)| {
+                    let (line, fscr) = work.split_at_mut(nfx);
+                    this.channel_lines(grid, &spec[cj / ny], cj % ny, out, line, fscr)
+                },
+            );
+            let (nfz, per) = (this.nfz, this.per_node);
+            let nfzc = nfz / 2 + 1;
+            data.par_chunks_mut(nfz * per).enumerate().for_each_init(
+                || (vec![Complex64::default(); nfzc + scr], vec![0.0; nfz]),
+                |(work, row), (ix, d)| {
+                    let (cline, fscr) = work.split_at_mut(nfzc);
+                    for cj in 0..per {
+                        let src = &lines[cj * nzc * nfx..(cj + 1) * nzc * nfx];
+                        match &this.cr {
+                            Some(cz) => {
+                                cline[..nzc].copy_from_slice(&src[ix * nzc..(ix + 1) * nzc]);
+                                cline[nzc..].fill(Complex64::default());
+                                // Real field: the imaginary part of the mean is the discarded
+                                // `Re` of the reference sum.
+                                cline[0].im = 0.0;
+                                cz.process_with_scratch(cline, row, fscr)
+                                    .expect("c2r lengths are planned");
+                            }
+                            None => row[0] = src[ix * nzc].re,
+                        }
+                        for (iz, v) in row.iter().enumerate() {
+                            d[iz * per + cj] = *v;
+                        }
                     }
-                });
+                },
+            );
         }
+        self.lines = lines;
         self.data = data;
     }
 
-    fn channel_plane(
+    /// Channel stage 1 for component plane `j`: per `z` mode `q` the deconvolved, zero-padded
+    /// `x` line, transformed back (`out[ix * (nz/2 + 1) + q]`; `line` is scratch of `nfx`).
+    fn channel_lines(
         &self,
         g: &Grid,
         spec: &[Complex64],
         j: usize,
-        out: &mut [f64],
-        work: &mut Vec<Complex64>,
+        out: &mut [Complex64],
+        line: &mut [Complex64],
+        fscr: &mut [Complex64],
     ) {
         let (nx, ny, nzc, nfx, nfz) = (g.nx, g.ny, g.nz / 2 + 1, self.nfx, self.nfz);
-        let nfzc = nfz / 2 + 1;
-        let scr = self
-            .bx
-            .get_inplace_scratch_len()
-            .max(self.cz.as_ref().map_or(0, |p| p.get_scratch_len()));
-        work.clear();
-        work.resize(nzc * nfx + nfzc + scr, Complex64::default());
-        let (lines, rest) = work.split_at_mut(nzc * nfx);
-        let (cline, fscr) = rest.split_at_mut(nfzc);
         for q in 0..nzc {
             // The reference sum weights an even `nz`'s Nyquist column by 1, the fine c2r by 2.
             let half = if nfz > 1 && g.nz.is_multiple_of(2) && q == nzc - 1 {
@@ -292,7 +351,7 @@ impl FineGrid {
             } else {
                 1.0
             };
-            let line = &mut lines[q * nfx..(q + 1) * nfx];
+            line.fill(Complex64::default());
             for m in 0..nx {
                 let (mf, k) = if m <= nx / 2 {
                     (m, m)
@@ -302,139 +361,113 @@ impl FineGrid {
                 line[mf] =
                     spec[(m * nzc + q) * ny + j] * (self.inv_hat_x[k] * self.inv_hat_z[q] * half);
             }
-            self.bx.process_with_scratch(line, &mut fscr[..scr]);
-        }
-        if let Some(cz) = &self.cz {
-            for ix in 0..nfx {
-                cline.fill(Complex64::default());
-                for q in 0..nzc {
-                    cline[q] = lines[q * nfx + ix];
-                }
-                // Real field: the imaginary part of the mean is the discarded `Re`.
-                cline[0].im = 0.0;
-                cz.process_with_scratch(
-                    cline,
-                    &mut out[ix * nfz..(ix + 1) * nfz],
-                    &mut fscr[..scr],
-                )
-                .expect("c2r lengths are planned");
-            }
-        } else {
-            for ix in 0..nfx {
-                out[ix] = lines[ix].re;
+            self.bx.process_with_scratch(line, fscr);
+            for (ix, v) in line.iter().enumerate() {
+                out[ix * nzc + q] = *v;
             }
         }
     }
 
-    fn duct_plane(
-        &self,
-        g: &Grid,
-        spec: &[Complex64],
-        j: usize,
-        out: &mut [f64],
-        work: &mut Vec<Complex64>,
-    ) {
-        let (nx, ny, nz, nfx) = (g.nx, g.ny, g.nz, self.nfx);
-        let nxc = nx / 2 + 1;
-        let nfxc = nfx / 2 + 1;
-        let cx = self.cz.as_ref().expect("the duct plans a c2r in x");
-        let scr = cx.get_scratch_len();
-        work.clear();
-        work.resize(nfxc + scr, Complex64::default());
-        let (cline, fscr) = work.split_at_mut(nfxc);
+    /// Duct stage 1 for component plane `j`: per `zeta` node `k` the deconvolved, zero-padded
+    /// half spectrum in `x` (`out[k * (nfx/2 + 1) + m]`).
+    fn duct_spectra(&self, g: &Grid, spec: &[Complex64], j: usize, out: &mut [Complex64]) {
+        let (nx, ny, nz) = (g.nx, g.ny, g.nz);
+        let nfxc = self.nfx / 2 + 1;
+        out.fill(Complex64::default());
         for k in 0..nz {
-            cline.fill(Complex64::default());
-            for m in 0..nxc {
+            for m in 0..=nx / 2 {
                 // The reference weights the Nyquist mode by 1, the fine c2r by 2.
                 let half = if m == nx / 2 { 0.5 } else { 1.0 };
-                cline[m] = spec[(m * ny + j) * nz + k] * (self.inv_hat_x[m] * half);
+                out[k * nfxc + m] = spec[(m * ny + j) * nz + k] * (self.inv_hat_x[m] * half);
             }
-            cline[0].im = 0.0;
-            cx.process_with_scratch(cline, &mut out[k * nfx..(k + 1) * nfx], fscr)
-                .expect("c2r lengths are planned");
         }
     }
 
-    /// Velocity at one channel target from its cardinal weights `l` in `eta`.
-    pub(crate) fn channel_at(&self, g: &Grid, t: &[f64; 3], l: &[f64]) -> [f64; 3] {
-        let (w, nfx, nfz) = (self.kernel.w, self.nfx, self.nfz);
-        let mut wx = [0.0; MAX_WIDTH];
-        let sx = (t[0] - g.x0) / g.length * nfx as f64;
-        let ix0 = self.kernel.weights(sx, &mut wx);
-        let mut ixs = [0usize; MAX_WIDTH];
-        for a in 0..w {
-            ixs[a] = (ix0 + a as i64).rem_euclid(nfx as i64) as usize;
+    /// Stencil of fine indices (periodic) and weights around coordinate `x` of period `len`
+    /// measured from `x0`, on `nf` fine points.
+    fn stencil(
+        &self,
+        x: f64,
+        x0: f64,
+        len: f64,
+        nf: usize,
+    ) -> ([usize; MAX_WIDTH], [f64; MAX_WIDTH]) {
+        let mut w = [0.0; MAX_WIDTH];
+        let mut idx = [0usize; MAX_WIDTH];
+        let i0 = self.kernel.weights((x - x0) / len * nf as f64, &mut w);
+        for (a, i) in idx.iter_mut().enumerate().take(self.kernel.w) {
+            *i = (i0 + a as i64).rem_euclid(nf as i64) as usize;
         }
-        let (mut wz, mut izs) = ([0.0; MAX_WIDTH], [0usize; MAX_WIDTH]);
-        let wzn = if nfz > 1 { w } else { 1 };
-        if nfz > 1 {
-            let sz = (t[2] - g.z0) / g.depth * nfz as f64;
-            let iz0 = self.kernel.weights(sz, &mut wz);
-            for b in 0..w {
-                izs[b] = (iz0 + b as i64).rem_euclid(nfz as i64) as usize;
-            }
+        (idx, w)
+    }
+
+    /// Velocity at one channel target from its cardinal weights `l` in `eta`; `acc` is
+    /// scratch of length `3 ny`.
+    pub(crate) fn channel_at(
+        &self,
+        g: &Grid,
+        t: &[f64; 3],
+        l: &[f64],
+        acc: &mut [f64],
+    ) -> [f64; 3] {
+        let (nfz, per) = (self.nfz, self.per_node);
+        let (ixs, wx) = self.stencil(t[0], g.x0, g.length, self.nfx);
+        let (izs, wz, nb) = if nfz > 1 {
+            let (i, w) = self.stencil(t[2], g.z0, g.depth, nfz);
+            (i, w, self.kernel.w)
         } else {
-            wz[0] = 1.0;
-        }
-        let mut u = [0.0; 3];
-        for (c, uc) in u.iter_mut().enumerate() {
-            let d = &self.data[c];
-            let mut acc = 0.0;
-            for (j, &lj) in l.iter().enumerate() {
-                if lj == 0.0 {
-                    continue;
+            let mut w = [0.0; MAX_WIDTH];
+            w[0] = 1.0;
+            ([0; MAX_WIDTH], w, 1)
+        };
+        acc.fill(0.0);
+        for a in 0..self.kernel.w {
+            for b in 0..nb {
+                let wab = wx[a] * wz[b];
+                let o = (ixs[a] * nfz + izs[b]) * per;
+                for (s, v) in acc.iter_mut().zip(&self.data[o..o + per]) {
+                    *s += wab * v;
                 }
-                let mut pj = 0.0;
-                for a in 0..w {
-                    let row = &d[(j * nfx + ixs[a]) * nfz..(j * nfx + ixs[a] + 1) * nfz];
-                    let mut r = 0.0;
-                    for b in 0..wzn {
-                        r += wz[b] * row[izs[b]];
-                    }
-                    pj += wx[a] * r;
-                }
-                acc += lj * pj;
             }
-            *uc = acc;
         }
-        u
+        let ny = g.ny;
+        std::array::from_fn(|c| {
+            acc[c * ny..(c + 1) * ny]
+                .iter()
+                .zip(l)
+                .map(|(s, lj)| s * lj)
+                .sum()
+        })
     }
 
-    /// Velocity at one duct target from its cardinal weights `l` (`eta`) and `lz` (`zeta`).
-    pub(crate) fn duct_at(&self, g: &Grid, t: &[f64; 3], l: &[f64], lz: &[f64]) -> [f64; 3] {
-        let (w, nfx, nz) = (self.kernel.w, self.nfx, g.nz);
-        let mut wx = [0.0; MAX_WIDTH];
-        let sx = (t[0] - g.x0) / g.length * nfx as f64;
-        let ix0 = self.kernel.weights(sx, &mut wx);
-        let mut ixs = [0usize; MAX_WIDTH];
-        for a in 0..w {
-            ixs[a] = (ix0 + a as i64).rem_euclid(nfx as i64) as usize;
-        }
-        let mut u = [0.0; 3];
-        for (c, uc) in u.iter_mut().enumerate() {
-            let d = &self.data[c];
-            let mut acc = 0.0;
-            for (j, &lj) in l.iter().enumerate() {
-                if lj == 0.0 {
-                    continue;
-                }
-                let mut pj = 0.0;
-                for (k, &lk) in lz.iter().enumerate() {
-                    if lk == 0.0 {
-                        continue;
-                    }
-                    let line = &d[(j * nz + k) * nfx..(j * nz + k + 1) * nfx];
-                    let mut r = 0.0;
-                    for a in 0..w {
-                        r += wx[a] * line[ixs[a]];
-                    }
-                    pj += lk * r;
-                }
-                acc += lj * pj;
+    /// Velocity at one duct target from its cardinal weights `l` (`eta`) and `lz` (`zeta`);
+    /// `acc` is scratch of length `3 ny nz`.
+    pub(crate) fn duct_at(
+        &self,
+        g: &Grid,
+        t: &[f64; 3],
+        l: &[f64],
+        lz: &[f64],
+        acc: &mut [f64],
+    ) -> [f64; 3] {
+        let per = self.per_node;
+        let (ixs, wx) = self.stencil(t[0], g.x0, g.length, self.nfx);
+        acc.fill(0.0);
+        for a in 0..self.kernel.w {
+            let o = ixs[a] * per;
+            for (s, v) in acc.iter_mut().zip(&self.data[o..o + per]) {
+                *s += wx[a] * v;
             }
-            *uc = acc;
         }
-        u
+        let (ny, nz) = (g.ny, g.nz);
+        std::array::from_fn(|c| {
+            (0..ny)
+                .map(|j| {
+                    let row = &acc[(c * ny + j) * nz..(c * ny + j + 1) * nz];
+                    l[j] * row.iter().zip(lz).map(|(s, lk)| s * lk).sum::<f64>()
+                })
+                .sum()
+        })
     }
 }
 
