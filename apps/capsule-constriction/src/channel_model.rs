@@ -3,7 +3,7 @@
 //! `channel-stokes` solver (local part, near-singular wall correction, flux compensation so
 //! that the background alone carries the flow rate, global solve: one call).
 
-use channel_stokes::{ChannelField, ChannelSolver, Interpolation};
+use channel_stokes::{ChannelField, ChannelSolver};
 use ggem_stokes::{SplitInfo, SplitPlan};
 use std::sync::Arc;
 
@@ -107,11 +107,10 @@ impl VelocityModel for ChannelModel {
             .split
             .velocity_into(surface, refresh_global, &mut self.vel)?;
         self.record(&info);
-        self.background.velocity_into(
-            &self.mech.positions,
-            &mut self.bg,
-            Interpolation::Spectral,
-        )?;
+        // The background is evaluated like the global part (the solver's interpolation).
+        let how = self.split.global().params().interpolation;
+        self.background
+            .velocity_into(&self.mech.positions, &mut self.bg, how)?;
         for (j, (b, v)) in self.bg.iter().zip(&self.vel).enumerate() {
             for k in 0..3 {
                 out[3 * j + k] = b[k] + v[k];

@@ -119,7 +119,10 @@ fn channel_solver_params(scene: &Scene) -> ChannelSolverParams {
         // Before the mapped operator got its slack column such stalls were systematic
         // (~1e-5 near the S4 constriction, docs/performance.md); now they are rare.
         accept_residual: GLOBAL_ACCEPT,
-        interpolation: Interpolation::Spectral,
+        // Off-grid evaluation by non-uniform FFT at a hundredth of the Krylov tolerance (draft
+        // 1e-7, standard 1e-8, paper 1e-9): far below the solve's own error, ~20x cheaper than
+        // the exact sum at the paper grid (docs/performance.md, channel-stokes).
+        interpolation: Interpolation::Nufft { tol: 1e-3 * r.rtol },
         ..Default::default()
     }
 }

@@ -26,6 +26,7 @@ use crate::field::ChannelField;
 use crate::grid::Grid;
 use crate::krylov::{Fgmres, Preconditioned};
 use crate::params::{ChannelSolverParams, SolveInfo};
+use rayon::prelude::*;
 use realfft::num_complex::Complex64;
 
 type C = Complex64;
@@ -165,17 +166,29 @@ impl Mapped {
     }
 
     fn dot(&self, ny: usize, a: &[C], b: &[C]) -> f64 {
-        let mut s = 0.0;
-        for f in 0..4 {
-            for (mq, w) in self.wq.iter().enumerate() {
-                if *w == 0.0 {
-                    continue;
+        // Line sums in parallel, added in the sequential order (the same bits for any thread
+        // count).
+        let nl = self.wq.len();
+        let lines: Vec<f64> = (0..4 * nl)
+            .into_par_iter()
+            .with_min_len(64)
+            .map(|fl| {
+                let (f, mq) = (fl / nl, fl % nl);
+                if self.wq[mq] == 0.0 {
+                    return 0.0;
                 }
                 let o = f * self.ns + mq * ny;
                 let mut t = 0.0;
                 for j in 0..ny {
                     t += a[o + j].re * b[o + j].re + a[o + j].im * b[o + j].im;
                 }
+                t
+            })
+            .collect();
+        let mut s = 0.0;
+        for (fl, t) in lines.iter().enumerate() {
+            let w = self.wq[fl % nl];
+            if w != 0.0 {
                 s += w * t;
             }
         }
@@ -190,17 +203,20 @@ impl Mapped {
         grid: &Grid,
         src: &[C],
         dmat: u8,
-        mult: impl Fn(f64, f64) -> C,
+        mult: impl Fn(f64, f64) -> C + Sync,
         kx: &[f64],
         kz: &[f64],
     ) {
         let (ny, nzc) = (grid.ny, grid.nz / 2 + 1);
-        for m in 0..grid.nx {
-            for q in 0..nzc {
-                let o = (m * nzc + q) * ny;
-                let f = mult(kx[m], kz[q]);
-                let line = &src[o..o + ny];
-                let out = &mut self.tmp[o..o + ny];
+        let (d1, d2) = (&self.d1, &self.d2);
+        // One line per task group; each line alone, so the numbers do not depend on threads.
+        self.tmp
+            .par_chunks_mut(ny)
+            .zip(src.par_chunks(ny))
+            .enumerate()
+            .with_min_len(64)
+            .for_each(|(mq, (out, line))| {
+                let f = mult(kx[mq / nzc], kz[mq % nzc]);
                 match dmat {
                     0 => {
                         for j in 0..ny {
@@ -208,7 +224,7 @@ impl Mapped {
                         }
                     }
                     _ => {
-                        let d = if dmat == 1 { &self.d1 } else { &self.d2 };
+                        let d = if dmat == 1 { d1 } else { d2 };
                         for i in 0..ny {
                             let mut s = C::default();
                             for j in 0..ny {
@@ -218,8 +234,7 @@ impl Mapped {
                         }
                     }
                 }
-            }
-        }
+            });
     }
 
     fn synthesize_slot(&mut self, grid: &Grid, eng: &mut FlatEngine, slot: usize) {
