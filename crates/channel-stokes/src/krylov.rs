@@ -2,9 +2,22 @@
 //! deformed-duct solvers: the operator, the preconditioner and the inner product come from the
 //! caller; the Krylov basis lives in a reusable [`Fgmres`] workspace.
 
+use rayon::prelude::*;
 use realfft::num_complex::Complex64;
 
 type C = Complex64;
+
+/// `y += a x` elementwise on the rayon pool (fixed chunks; each element alone: the same bits
+/// for any thread count).
+fn axpy(y: &mut [C], a: f64, x: &[C]) {
+    y.par_chunks_mut(4096)
+        .zip(x.par_chunks(4096))
+        .for_each(|(y, x)| {
+            for (y, x) in y.iter_mut().zip(x) {
+                *y += *x * a;
+            }
+        });
+}
 
 /// Krylov restart length.
 pub(crate) const RESTART: usize = 40;
@@ -94,10 +107,7 @@ impl Fgmres {
                 for i in 0..=k {
                     let hij = op.dot(&w, &self.v[i]);
                     h[i * restart + k] = hij;
-                    let vi = &self.v[i];
-                    for l in 0..len {
-                        w[l] -= vi[l] * hij;
-                    }
+                    axpy(&mut w, -hij, &self.v[i]);
                 }
                 let hn = op.dot(&w, &w).sqrt();
                 h[(k + 1) * restart + k] = hn;
@@ -137,10 +147,7 @@ impl Fgmres {
                 y[i] = s / h[i * restart + i];
             }
             for (i, yi) in y.iter().enumerate() {
-                let zi = &self.z[i];
-                for l in 0..len {
-                    x[l] += zi[l] * *yi;
-                }
+                axpy(x, *yi, &self.z[i]);
             }
         }
         (iters, rel)
