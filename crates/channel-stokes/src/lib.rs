@@ -36,8 +36,18 @@
 //!   vector (a uniform divergence of the size of the injection).
 //! - Wall points ([`GlobalSolver::wall_points`]): the grid nodes on the bottom wall, `(ix, iz)`
 //!   row-major, then those on the top wall.
-//! - Velocity at arbitrary points: [`Interpolation::Spectral`] (exact sum) or
-//!   [`Interpolation::Local`] (Lagrange in `x`, `z`, Chebyshev in `eta`).
+//! - Velocity at arbitrary points: [`Interpolation::Spectral`] (exact sum, the reference),
+//!   [`Interpolation::Nufft`] (the same sum to a tolerance `tol`: type-2 non-uniform FFT in `x`
+//!   and `z` with the exponential-of-semicircle kernel `exp(beta (sqrt(1 - (2t/w)^2) - 1))`,
+//!   upsampling 2, `w = ceil(log10(1/tol)) + 1` fine points, `beta = 2.30 w` (Barnett, Magland &
+//!   af Klinteberg, SIAM J. Sci. Comput. 2019), exact Chebyshev cardinal functions in `eta`;
+//!   `O(w^2 ny)` per point after one oversampled-grid transform per solved field, cached in the
+//!   field until the next solve) or [`Interpolation::Local`] (Lagrange in `x`, `z`, Chebyshev in
+//!   `eta`).
+//! - Threads: the transforms (grids of >= 8192 points), the mapped operator's line operations
+//!   and inner products, the Krylov updates, the per-mode solves (`parallel`) and the `Nufft`
+//!   evaluation run on the rayon pool; each task owns its lines or points and reductions add in
+//!   the sequential order, so the numbers are bitwise the same for any thread count.
 //!
 //! # Square duct (`Spanwise::Walls`)
 //!
@@ -58,8 +68,8 @@
 //! - Wall points: bottom wall `(ix, iz)` row-major (all `iz`), top wall, then the side wall
 //!   `z = -D/2` as `(ix, iy)` row-major with `iy = 1..ny-1`, then the side wall `z = +D/2`
 //!   (corner nodes belong to the bottom and top walls only): `2 nx nz + 2 nx (ny - 2)` points.
-//! - Off-grid velocity: Chebyshev cardinal functions in `eta` and `zeta`, Fourier sum or
-//!   Lagrange in `x`.
+//! - Off-grid velocity: Chebyshev cardinal functions in `eta` and `zeta`, Fourier sum, the
+//!   non-uniform FFT (1-D in `x` per `(eta, zeta)` node; `x` Nyquist halved) or Lagrange in `x`.
 //! - Deformed duct walls (D6; side walls stay flat): the mapped operator in `(x, eta, z)` (module
 //!   `duct_mapped`, the metric of the channel's in `y` only, `z` Chebyshev with constant
 //!   coefficients), solved by flexible GMRES right-preconditioned with the flat duct at the mean
