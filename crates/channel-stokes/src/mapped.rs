@@ -262,34 +262,37 @@ impl Mapped {
             self.synthesize_slot(grid, eng, 6);
             self.line_op(grid, src, 1, |_, _| C::new(1.0, 0.0), &kx, &kz);
             self.synthesize_slot(grid, eng, 7);
-            // Divergence contributions eta_x u_eta (c = 0) and eta_y v_eta (c = 1).
-            for ix in 0..nx {
-                for iy in 0..ny {
-                    let (e, e2, cc) = (
-                        self.ex[ix * ny + iy],
-                        self.exx[ix * ny + iy],
-                        self.c2[ix * ny + iy],
-                    );
-                    for iz in 0..nz {
-                        let k = grid.index(ix, iy, iz);
-                        let lap = self.phys[4][k]
-                            + 2.0 * e * self.phys[5][k]
-                            + cc * self.phys[6][k]
-                            + e2 * self.phys[7][k];
-                        self.phys[c][k] = -lap;
-                        let dv = match c {
-                            0 => e * self.phys[7][k],
-                            1 => self.ey[ix] * self.phys[7][k],
-                            _ => 0.0,
-                        };
-                        if c == 0 {
-                            self.phys[3][k] = dv;
-                        } else {
-                            self.phys[3][k] += dv;
+            // Divergence contributions eta_x u_eta (c = 0) and eta_y v_eta (c = 1). One task
+            // per `x` plane (pointwise: the same numbers for any thread count).
+            let (lo, hi) = self.phys.split_at_mut(4);
+            let (vel, cont) = lo.split_at_mut(3);
+            let (p4, p5, p6, p7) = (&hi[0], &hi[1], &hi[2], &hi[3]);
+            let (ex, exx, c2, ey) = (&self.ex, &self.exx, &self.c2, &self.ey);
+            let plane = ny * nz;
+            vel[c]
+                .par_chunks_mut(plane)
+                .zip(cont[0].par_chunks_mut(plane))
+                .enumerate()
+                .for_each(|(ix, (pc, p3))| {
+                    for iy in 0..ny {
+                        let (e, e2, cc) = (ex[ix * ny + iy], exx[ix * ny + iy], c2[ix * ny + iy]);
+                        for iz in 0..nz {
+                            let (kk, k) = (iy * nz + iz, grid.index(ix, iy, iz));
+                            let lap = p4[k] + 2.0 * e * p5[k] + cc * p6[k] + e2 * p7[k];
+                            pc[kk] = -lap;
+                            let dv = match c {
+                                0 => e * p7[k],
+                                1 => ey[ix] * p7[k],
+                                _ => 0.0,
+                            };
+                            if c == 0 {
+                                p3[kk] = dv;
+                            } else {
+                                p3[kk] += dv;
+                            }
                         }
                     }
-                }
-            }
+                });
             // Wall rows: the velocity itself.
             self.line_op(grid, src, 0, |_, _| C::new(1.0, 0.0), &kx, &kz);
             self.synthesize_slot(grid, eng, 4);
@@ -338,16 +341,30 @@ impl Mapped {
             *t = (x[i] * kx[m] + x[2 * ns + i] * kz[q]) * C::new(0.0, 1.0);
         }
         self.synthesize_slot(grid, eng, 7);
-        for ix in 0..nx {
-            for iy in 1..ny - 1 {
-                let e = self.ex[ix * ny + iy];
-                for iz in 0..nz {
-                    let k = grid.index(ix, iy, iz);
-                    self.phys[0][k] += self.phys[4][k] + e * self.phys[5][k] + g.re;
-                    self.phys[1][k] += self.ey[ix] * self.phys[5][k];
-                    self.phys[2][k] += self.phys[6][k] + g.im;
-                }
-            }
+        {
+            // One task per `x` plane, pointwise.
+            let (lo, hi) = self.phys.split_at_mut(3);
+            let (p4, p5, p6) = (&hi[1], &hi[2], &hi[3]);
+            let (ex, ey) = (&self.ex, &self.ey);
+            let plane = ny * nz;
+            let [u, v, w] = lo else {
+                unreachable!("three velocity slots")
+            };
+            u.par_chunks_mut(plane)
+                .zip(v.par_chunks_mut(plane))
+                .zip(w.par_chunks_mut(plane))
+                .enumerate()
+                .for_each(|(ix, ((pu, pv), pw))| {
+                    for iy in 1..ny - 1 {
+                        let e = ex[ix * ny + iy];
+                        for iz in 0..nz {
+                            let (kk, k) = (iy * nz + iz, grid.index(ix, iy, iz));
+                            pu[kk] += p4[k] + e * p5[k] + g.re;
+                            pv[kk] += ey[ix] * p5[k];
+                            pw[kk] += p6[k] + g.im;
+                        }
+                    }
+                });
         }
         for k in 0..grid.len() {
             self.phys[3][k] += self.phys[7][k];
