@@ -236,10 +236,10 @@ fn bench(c: &mut Criterion) {
                 })
             });
             its.sort();
-            eprintln!(
-                "constricted warm {tag} t{threads}: median iterations {}",
-                its[its.len() / 2]
-            );
+            // Empty when a filter skipped the row.
+            if let Some(m) = its.get(its.len() / 2) {
+                eprintln!("constricted warm {tag} t{threads}: median iterations {m}");
+            }
         }
     }
     g.finish();
