@@ -26,6 +26,7 @@ use crate::field::ChannelField;
 use crate::grid::Grid;
 use crate::krylov::{Fgmres, Preconditioned};
 use crate::params::{ChannelSolverParams, SolveInfo};
+use rayon::prelude::*;
 use realfft::num_complex::Complex64;
 
 type C = Complex64;
@@ -165,17 +166,29 @@ impl Mapped {
     }
 
     fn dot(&self, ny: usize, a: &[C], b: &[C]) -> f64 {
-        let mut s = 0.0;
-        for f in 0..4 {
-            for (mq, w) in self.wq.iter().enumerate() {
-                if *w == 0.0 {
-                    continue;
+        // Line sums in parallel, added in the sequential order (the same bits for any thread
+        // count).
+        let nl = self.wq.len();
+        let lines: Vec<f64> = (0..4 * nl)
+            .into_par_iter()
+            .with_min_len(64)
+            .map(|fl| {
+                let (f, mq) = (fl / nl, fl % nl);
+                if self.wq[mq] == 0.0 {
+                    return 0.0;
                 }
                 let o = f * self.ns + mq * ny;
                 let mut t = 0.0;
                 for j in 0..ny {
                     t += a[o + j].re * b[o + j].re + a[o + j].im * b[o + j].im;
                 }
+                t
+            })
+            .collect();
+        let mut s = 0.0;
+        for (fl, t) in lines.iter().enumerate() {
+            let w = self.wq[fl % nl];
+            if w != 0.0 {
                 s += w * t;
             }
         }
@@ -190,17 +203,20 @@ impl Mapped {
         grid: &Grid,
         src: &[C],
         dmat: u8,
-        mult: impl Fn(f64, f64) -> C,
+        mult: impl Fn(f64, f64) -> C + Sync,
         kx: &[f64],
         kz: &[f64],
     ) {
         let (ny, nzc) = (grid.ny, grid.nz / 2 + 1);
-        for m in 0..grid.nx {
-            for q in 0..nzc {
-                let o = (m * nzc + q) * ny;
-                let f = mult(kx[m], kz[q]);
-                let line = &src[o..o + ny];
-                let out = &mut self.tmp[o..o + ny];
+        let (d1, d2) = (&self.d1, &self.d2);
+        // One line per task group; each line alone, so the numbers do not depend on threads.
+        self.tmp
+            .par_chunks_mut(ny)
+            .zip(src.par_chunks(ny))
+            .enumerate()
+            .with_min_len(64)
+            .for_each(|(mq, (out, line))| {
+                let f = mult(kx[mq / nzc], kz[mq % nzc]);
                 match dmat {
                     0 => {
                         for j in 0..ny {
@@ -208,7 +224,7 @@ impl Mapped {
                         }
                     }
                     _ => {
-                        let d = if dmat == 1 { &self.d1 } else { &self.d2 };
+                        let d = if dmat == 1 { d1 } else { d2 };
                         for i in 0..ny {
                             let mut s = C::default();
                             for j in 0..ny {
@@ -218,8 +234,7 @@ impl Mapped {
                         }
                     }
                 }
-            }
-        }
+            });
     }
 
     fn synthesize_slot(&mut self, grid: &Grid, eng: &mut FlatEngine, slot: usize) {
@@ -247,34 +262,37 @@ impl Mapped {
             self.synthesize_slot(grid, eng, 6);
             self.line_op(grid, src, 1, |_, _| C::new(1.0, 0.0), &kx, &kz);
             self.synthesize_slot(grid, eng, 7);
-            // Divergence contributions eta_x u_eta (c = 0) and eta_y v_eta (c = 1).
-            for ix in 0..nx {
-                for iy in 0..ny {
-                    let (e, e2, cc) = (
-                        self.ex[ix * ny + iy],
-                        self.exx[ix * ny + iy],
-                        self.c2[ix * ny + iy],
-                    );
-                    for iz in 0..nz {
-                        let k = grid.index(ix, iy, iz);
-                        let lap = self.phys[4][k]
-                            + 2.0 * e * self.phys[5][k]
-                            + cc * self.phys[6][k]
-                            + e2 * self.phys[7][k];
-                        self.phys[c][k] = -lap;
-                        let dv = match c {
-                            0 => e * self.phys[7][k],
-                            1 => self.ey[ix] * self.phys[7][k],
-                            _ => 0.0,
-                        };
-                        if c == 0 {
-                            self.phys[3][k] = dv;
-                        } else {
-                            self.phys[3][k] += dv;
+            // Divergence contributions eta_x u_eta (c = 0) and eta_y v_eta (c = 1). One task
+            // per `x` plane (pointwise: the same numbers for any thread count).
+            let (lo, hi) = self.phys.split_at_mut(4);
+            let (vel, cont) = lo.split_at_mut(3);
+            let (p4, p5, p6, p7) = (&hi[0], &hi[1], &hi[2], &hi[3]);
+            let (ex, exx, c2, ey) = (&self.ex, &self.exx, &self.c2, &self.ey);
+            let plane = ny * nz;
+            vel[c]
+                .par_chunks_mut(plane)
+                .zip(cont[0].par_chunks_mut(plane))
+                .enumerate()
+                .for_each(|(ix, (pc, p3))| {
+                    for iy in 0..ny {
+                        let (e, e2, cc) = (ex[ix * ny + iy], exx[ix * ny + iy], c2[ix * ny + iy]);
+                        for iz in 0..nz {
+                            let (kk, k) = (iy * nz + iz, grid.index(ix, iy, iz));
+                            let lap = p4[k] + 2.0 * e * p5[k] + cc * p6[k] + e2 * p7[k];
+                            pc[kk] = -lap;
+                            let dv = match c {
+                                0 => e * p7[k],
+                                1 => ey[ix] * p7[k],
+                                _ => 0.0,
+                            };
+                            if c == 0 {
+                                p3[kk] = dv;
+                            } else {
+                                p3[kk] += dv;
+                            }
                         }
                     }
-                }
-            }
+                });
             // Wall rows: the velocity itself.
             self.line_op(grid, src, 0, |_, _| C::new(1.0, 0.0), &kx, &kz);
             self.synthesize_slot(grid, eng, 4);
@@ -323,16 +341,30 @@ impl Mapped {
             *t = (x[i] * kx[m] + x[2 * ns + i] * kz[q]) * C::new(0.0, 1.0);
         }
         self.synthesize_slot(grid, eng, 7);
-        for ix in 0..nx {
-            for iy in 1..ny - 1 {
-                let e = self.ex[ix * ny + iy];
-                for iz in 0..nz {
-                    let k = grid.index(ix, iy, iz);
-                    self.phys[0][k] += self.phys[4][k] + e * self.phys[5][k] + g.re;
-                    self.phys[1][k] += self.ey[ix] * self.phys[5][k];
-                    self.phys[2][k] += self.phys[6][k] + g.im;
-                }
-            }
+        {
+            // One task per `x` plane, pointwise.
+            let (lo, hi) = self.phys.split_at_mut(3);
+            let (p4, p5, p6) = (&hi[1], &hi[2], &hi[3]);
+            let (ex, ey) = (&self.ex, &self.ey);
+            let plane = ny * nz;
+            let [u, v, w] = lo else {
+                unreachable!("three velocity slots")
+            };
+            u.par_chunks_mut(plane)
+                .zip(v.par_chunks_mut(plane))
+                .zip(w.par_chunks_mut(plane))
+                .enumerate()
+                .for_each(|(ix, ((pu, pv), pw))| {
+                    for iy in 1..ny - 1 {
+                        let e = ex[ix * ny + iy];
+                        for iz in 0..nz {
+                            let (kk, k) = (iy * nz + iz, grid.index(ix, iy, iz));
+                            pu[kk] += p4[k] + e * p5[k] + g.re;
+                            pv[kk] += ey[ix] * p5[k];
+                            pw[kk] += p6[k] + g.im;
+                        }
+                    }
+                });
         }
         for k in 0..grid.len() {
             self.phys[3][k] += self.phys[7][k];
