@@ -193,8 +193,8 @@ impl VelocityModel for ChannelModel {
         restore_smooth(&mut self.split, &saved)?;
         info?;
         let mut bg = vec![[0.0; 3]; targets.len()];
-        self.background
-            .velocity_into(targets, &mut bg, Interpolation::Spectral)?;
+        let how = self.split.global().params().interpolation;
+        self.background.velocity_into(targets, &mut bg, how)?;
         for (o, b) in out.iter_mut().zip(&bg) {
             for k in 0..3 {
                 o[k] += b[k];
