@@ -148,17 +148,20 @@ fn spectral_diagnostics_of_an_ellipsoid_match_closed_forms() {
 fn stress_free_capsule_in_a_straight_channel_moves_with_poiseuille() {
     // At t = 0 the capsule is its own stress-free sphere: the load vanishes (round-off times
     // Gs), so the membrane velocity is the background plane Poiseuille flow
-    // u_x = (3/2) U (1 - (2y/H)^2), exact in the flat Chebyshev solve (1e-10 covers the
-    // round-off of the load ~1e-13 Gs through the single layer and the spectral evaluation).
+    // u_x = (3/2) U (1 - (2y/H)^2), exact in the flat Chebyshev solve. The driver evaluates
+    // the grid fields off the grid by non-uniform FFT at the relative tolerance 1e-3 rtol
+    // (docs/conventions.md; measured error <= 2.4 tol against the exact sum): 10 tol of the
+    // largest velocity 1.5, plus 1e-10 for the round-off of the load through the single layer.
     let s = scene("channel", &["resolution.sh_degree=6", "capsule.y=0.3"]);
+    let bound = 10.0 * 1e-3 * s.resolution.rtol * 1.5 + 1e-10;
     let mut m = ChannelModel::new(&s).unwrap();
     let (_, x) = initial_positions(&s);
     let mut u = vec![0.0; x.len()];
     m.velocity(0.0, &x, &mut u, true).unwrap();
     for (p, v) in x.chunks_exact(3).zip(u.chunks_exact(3)) {
         let exact = 1.5 * (1.0 - (p[1] / 2.0).powi(2));
-        assert!((v[0] - exact).abs() < 1e-10, "{} vs {exact}", v[0]);
-        assert!(v[1].abs() < 1e-10 && v[2].abs() < 1e-10);
+        assert!((v[0] - exact).abs() < bound, "{} vs {exact}", v[0]);
+        assert!(v[1].abs() < bound && v[2].abs() < bound);
     }
     // phi_V denominator: the cross-section mean velocity of the straight channel is U.
     assert!((m.mean_flow_velocity(3.0).unwrap() - 1.0).abs() < 1e-12);
