@@ -124,6 +124,30 @@ fn constriction_sets_a_floor_on_the_x_grid() {
     assert_eq!(nx("S4", None, &["geometry.constriction_length=8"]), 48);
 }
 
+/// The global grid also resolves the wall profile: the rounded rectangle R6 (`d = 48`) needs 144
+/// points for its trigonometric interpolant to stay within 1 % of the gap (0.75 % at 144, 2.1 %
+/// at 96, measured by `channel_geometry::wall_interpolation_error`), above both the constriction
+/// floor (64) and the paper count (128); an explicit value still wins, and the sinusoidal
+/// presets keep the constriction floor (their walls are resolved at 48).
+#[test]
+fn sharp_wall_sets_a_floor_on_the_x_grid() {
+    let nx = |name: &str, fid: Option<&str>, sets: &[&str]| {
+        let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+        load_scene(&SceneSource::Preset(name.into()), fid, &sets)
+            .unwrap()
+            .resolution
+            .global_nx
+    };
+    assert_eq!(nx("R6", None, &[]), 144);
+    assert_eq!(nx("R6", Some("paper"), &[]), 144);
+    assert_eq!(nx("R6", None, &["resolution.global_nx=64"]), 64);
+    assert_eq!(nx("A6", None, &[]), 64);
+    assert_eq!(
+        capsule_constriction::scene::wall_resolution_nx(&Default::default()),
+        48
+    );
+}
+
 #[test]
 fn file_with_base_and_resolved_round_trip() {
     let s = text("base = \"D6\"\n[flow]\nca = 0.6\n").unwrap();

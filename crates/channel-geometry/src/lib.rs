@@ -36,6 +36,7 @@ pub mod error;
 pub mod profile;
 pub mod query;
 pub mod spec;
+pub mod spectrum;
 
 pub use error::GeometryError;
 pub use profile::{ConstrictionWall, FlatWall, FnWall, TabulatedWall, WallSide};
@@ -46,6 +47,7 @@ pub use spec::{
     ConstrictionParams, DEFAULT_GAP, DEFAULT_HEIGHT, GeometrySpec, PRESET_NAMES, StraightParams,
     TabulatedParams, preset, presets,
 };
+pub use spectrum::{narrowest_gap, resolving_nx, wall_interpolation_error};
 
 /// A wall `y = h(x)`, periodic in `x` with the channel length.
 pub trait WallProfile: Send + Sync + std::fmt::Debug {

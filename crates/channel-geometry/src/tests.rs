@@ -757,3 +757,66 @@ fn distance_near_steep_rounded_rectangle_edge() {
         d.distance
     );
 }
+
+fn single_mode_channel(m0: f64, length: f64) -> Channel {
+    let k = 2.0 * PI * m0 / length;
+    Channel {
+        length,
+        depth: 1.0,
+        spanwise: Spanwise::Periodic,
+        bottom: Box::new(FlatWall { y: -2.0 }),
+        top: Box::new(FnWall(move |x: f64| {
+            let (s, c) = (k * x).sin_cos();
+            [2.0 - 0.5 * c, 0.5 * k * s, 0.5 * k * k * c]
+        })),
+    }
+}
+
+#[test]
+fn resolving_nx_of_a_single_mode_is_the_first_grid_above_it() {
+    // A wall with one Fourier mode m0 is reproduced exactly (round-off) once nx/2 > m0 and
+    // aliased (error of the mode's amplitude 0.5) before: the smallest multiple of 16 above 2 m0.
+    for (m0, want) in [(3.0, 16), (10.0, 32), (17.0, 48), (40.0, 96)] {
+        let ch = single_mode_channel(m0, 10.0);
+        assert_eq!(resolving_nx(&ch, 1e-6, 512), want, "m0 = {m0}");
+        // Round-off of an nx-term sum of O(1) values: 1e3 eps nx.
+        assert!(wall_interpolation_error(&ch, want) < 1e3 * EPS * want as f64);
+        if want > 16 {
+            assert!(wall_interpolation_error(&ch, want - 16) > 0.4);
+        }
+    }
+    // The narrowest gap of 2 - 0.5 cos - (-2) is 3.5.
+    assert!((narrowest_gap(&single_mode_channel(3.0, 10.0)) - 3.5).abs() < 1e-12);
+}
+
+#[test]
+fn straight_channel_is_resolved_by_the_smallest_grid() {
+    let ch = StraightParams::default().build(Spanwise::Periodic).unwrap();
+    assert_eq!(resolving_nx(&ch, 1e-12, 256), 16);
+}
+
+#[test]
+fn wall_interpolation_error_of_the_presets_converges_at_the_curvature_jump_rate() {
+    // The presets' curvature jumps at |x| = l/2: the interpolant's error decays like nx^-2
+    // (a jump in y'' gives coefficients ~ m^-3, summed tail ~ nx^-2), not monotonically (where
+    // the jump falls between nodes matters). Four times the points must gain at least a factor
+    // 8 (nx^-1.5; nx^-2 would give 16).
+    for (name, _, ch) in all_presets() {
+        let e: Vec<f64> = [128, 256, 512]
+            .iter()
+            .map(|&n| wall_interpolation_error(&ch, n))
+            .collect();
+        eprintln!(
+            "{name}: {:?}, resolving nx at 1e-2 / 1e-3 of the gap: {} / {}",
+            e,
+            resolving_nx(&ch, 1e-2, 2048),
+            resolving_nx(&ch, 1e-3, 2048)
+        );
+        assert!(e[2] < e[0] / 8.0, "{name}: {e:?}");
+        let coarse: Vec<String> = [48, 64, 96, 144]
+            .iter()
+            .map(|&n| format!("{n}: {:.3}", wall_interpolation_error(&ch, n)))
+            .collect();
+        eprintln!("{name}: {coarse:?}");
+    }
+}

@@ -4,7 +4,8 @@
 //!   ([`Fidelity::resolution`](super::Fidelity::resolution)); in a duct `global_nz` (Chebyshev
 //!   points across the width) defaults to `global_ny` (the 4 x 4 section is square), elsewhere
 //!   to the preset's Fourier count over `D = 14`. In a constriction `global_nx` is at least
-//!   [`constriction_nx`]: the preset's count is a floor, not a fixed value.
+//!   [`constriction_nx`] and [`wall_resolution_nx`]: the preset's count is a floor, not a fixed
+//!   value.
 //! - `capsule.x`: `-(l/2 + 6)` in a constriction, 0 otherwise (docs/model.md, Run protocol).
 //! - `protocol.x_end`: `l/2 + 8` in a constriction, `capsule.x + L/2` otherwise.
 
@@ -51,9 +52,11 @@ fn resolve_resolution(
         dealias: r.dealias.unwrap_or(f.dealias),
         alpha: r.alpha.unwrap_or(f.alpha),
         cutoff: r.cutoff.unwrap_or(f.cutoff),
-        global_nx: r
-            .global_nx
-            .unwrap_or_else(|| f.global_nx.max(constriction_nx(g))),
+        global_nx: r.global_nx.unwrap_or_else(|| {
+            f.global_nx
+                .max(constriction_nx(g))
+                .max(wall_resolution_nx(g))
+        }),
         global_ny,
         global_nz: r.global_nz.unwrap_or(nz_default),
         rtol: r.rtol.unwrap_or(f.rtol),
@@ -89,6 +92,50 @@ pub fn constriction_nx(g: &GeometryConfig) -> u32 {
 
 /// Global grid points in `x` over the constriction length (see [`constriction_nx`]).
 pub const POINTS_PER_CONSTRICTION: f64 = 12.0;
+
+/// Fourier points in `x` that resolve the wall profile itself: the smallest multiple of 16 whose
+/// trigonometric interpolant of both walls is within [`WALL_RESOLUTION_FRACTION`] of the
+/// narrowest gap (`channel_geometry::resolving_nx`), at most [`WALL_RESOLUTION_MAX_NX`]; 0
+/// without a constriction or for a geometry validation will reject.
+///
+/// For the sinusoidal presets this is below [`constriction_nx`] (S4, S6, A6: 48; S8: 32); the
+/// rounded rectangle R6 (`d = 48`) needs 144 (error 0.012 = 0.75 % of the gap): its flanks are
+/// about as wide as the draft grid's spacing, and 48 points (`dx = 0.63`) miss the wall by 0.25
+/// (15 % of the gap), the constriction floor's 64 by 0.11, 96 by 0.034.
+pub fn wall_resolution_nx(g: &GeometryConfig) -> u32 {
+    if g.kind != GeometryKind::Constriction {
+        return 0;
+    }
+    let span = if g.side_walls() {
+        channel_geometry::Spanwise::Walls
+    } else {
+        channel_geometry::Spanwise::Periodic
+    };
+    let params = channel_geometry::ConstrictionParams {
+        length: g.length,
+        depth: g.depth,
+        constriction_length: g.constriction_length,
+        gap: g.gap,
+        yb: g.yb,
+        exponent: g.exponent as f64,
+        height: g.height,
+        spanwise: span,
+    };
+    match params.build() {
+        Ok(ch) => channel_geometry::resolving_nx(
+            &ch,
+            WALL_RESOLUTION_FRACTION,
+            WALL_RESOLUTION_MAX_NX as usize,
+        ) as u32,
+        Err(_) => 0,
+    }
+}
+
+/// Largest wall interpolation error, as a fraction of the narrowest gap, that
+/// [`wall_resolution_nx`] accepts.
+pub const WALL_RESOLUTION_FRACTION: f64 = 1e-2;
+/// Cap of [`wall_resolution_nx`].
+pub const WALL_RESOLUTION_MAX_NX: u32 = 512;
 
 fn resolve_capsule(c: &CapsuleFile, g: &GeometryConfig) -> CapsuleConfig {
     let x_auto = if g.kind == GeometryKind::Constriction {
