@@ -6,7 +6,7 @@
 //! (~2.3 GB of factors); `CHANNEL_BENCH_DUCT_ONLY=1` skips the channel rows.
 
 use channel_geometry::{Channel, Spanwise, WallProfile};
-use channel_stokes::{ChannelSolver, ChannelSolverParams};
+use channel_stokes::{ChannelSolver, ChannelSolverParams, MappedPreconditioner};
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::f64::consts::PI;
 use std::sync::Arc;
@@ -240,11 +240,95 @@ fn bench(c: &mut Criterion) {
     g.finish();
 }
 
+/// `mapped_{cold,warm}_{fd,flat}/<preset>`: the presets' mapped solve at 1e-8 on the draft grid
+/// 48 x 17 x 24 (R6 also at its wall-resolving floor 144 x 17 x 24), one thread, with the
+/// finite-difference and the flat preconditioner; data: a capsule-sized wall-velocity bump at
+/// `x = -1.5` near the top wall, moved by 0.01 between warm solves (one time step). Opt-in
+/// (`CHANNEL_BENCH_PRESETS=1`, about 10 minutes); `CHANNEL_BENCH_PRESET_NAMES=S4,R6` selects.
+fn bench_presets(c: &mut Criterion) {
+    if std::env::var_os("CHANNEL_BENCH_PRESETS").is_none() {
+        return;
+    }
+    let names =
+        std::env::var("CHANNEL_BENCH_PRESET_NAMES").unwrap_or_else(|_| "S4,S6,S8,A6,R6".into());
+    let mut g = c.benchmark_group("channel-stokes");
+    g.sample_size(10)
+        .measurement_time(Duration::from_secs(3))
+        .warm_up_time(Duration::from_millis(500));
+    let bump = |xc: f64| {
+        move |x: [f64; 3]| {
+            let r2 = (x[0] - xc).powi(2) + x[2].powi(2);
+            let e = (-r2 / 0.8).exp();
+            [0.3 * e, -0.5 * e * x[1].signum(), 0.1 * e * x[2]]
+        }
+    };
+    for name in names.split(',') {
+        let ch = Arc::new(channel_geometry::preset(name).unwrap().build().unwrap());
+        let grids: &[usize] = if name == "R6" { &[48, 144] } else { &[48] };
+        for &nx in grids {
+            for (kind, tag) in [
+                (MappedPreconditioner::FiniteDifference, "fd"),
+                (MappedPreconditioner::FlatMeanGap, "flat"),
+            ] {
+                let p = ChannelSolverParams {
+                    nx,
+                    ny: 17,
+                    nz: 24,
+                    tol: 1e-8,
+                    max_iter: 300,
+                    accept_residual: 1.0,
+                    preconditioner: kind,
+                    ..Default::default()
+                };
+                let mut s = ChannelSolver::new(
+                    ch.clone(),
+                    ChannelSolverParams {
+                        warm_start: false,
+                        ..p.clone()
+                    },
+                )
+                .unwrap();
+                s.set_force_with(|_| [0.0; 3]);
+                s.set_wall_velocity_with(bump(-1.5));
+                let t = std::time::Instant::now();
+                let info = s.solve(0.0).unwrap();
+                eprintln!(
+                    "{name} {nx}x17x24 {tag}: first solve (incl. setup) {:.2?}, cold {info:?}, preconditioner build {:?}",
+                    t.elapsed(),
+                    s.preconditioner_build()
+                );
+                g.bench_function(format!("mapped_cold_{tag}/{name}_{nx}"), |b| {
+                    b.iter(|| s.solve(0.0).unwrap())
+                });
+                let mut s = ChannelSolver::new(ch.clone(), p.clone()).unwrap();
+                s.set_force_with(|_| [0.0; 3]);
+                s.set_wall_velocity_with(bump(-1.5));
+                s.solve(0.0).unwrap();
+                let mut k = 0u32;
+                let mut its = Vec::new();
+                g.bench_function(format!("mapped_warm_{tag}/{name}_{nx}"), |b| {
+                    b.iter(|| {
+                        k += 1;
+                        s.set_wall_velocity_with(bump(-1.5 + 0.01 * (k % 2) as f64));
+                        its.push(s.solve(0.0).unwrap().iterations);
+                    })
+                });
+                its.sort();
+                eprintln!(
+                    "{name} {nx}x17x24 {tag}: warm median iterations {}",
+                    its[its.len() / 2]
+                );
+            }
+        }
+    }
+    g.finish();
+}
+
 // No plots: the workspace's plotters is built without system fonts (ab_glyph), so
 // criterion's plotters backend cannot draw text (FontUnavailable).
 criterion_group! {
     name = benches;
     config = Criterion::default().without_plots();
-    targets = bench, bench_duct
+    targets = bench, bench_duct, bench_presets
 }
 criterion_main!(benches);

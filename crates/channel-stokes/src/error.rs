@@ -66,6 +66,14 @@ pub enum ChannelError {
         /// Its coordinates.
         point: [f64; 3],
     },
+    /// The finite-difference preconditioner of a deformed channel could not be factored.
+    #[error("preconditioner block {block}: {reason}")]
+    Preconditioner {
+        /// Spanwise mode index `q` of the block.
+        block: usize,
+        /// What the sparse assembly or factorization reported.
+        reason: String,
+    },
     /// A configuration this solver does not handle (yet).
     #[error("unsupported: {what}")]
     Unsupported {

@@ -79,6 +79,7 @@ mod fourier;
 mod grid;
 mod krylov;
 mod mapped;
+mod mapped_fd;
 mod mode_loop;
 mod params;
 mod solver;
@@ -87,7 +88,7 @@ mod spread;
 pub use error::ChannelError;
 pub use field::{ChannelField, Interpolation};
 pub use grid::Grid;
-pub use params::{ChannelSolverParams, SolveInfo};
+pub use params::{ChannelSolverParams, MappedPreconditioner, SolveInfo};
 pub use solver::ChannelSolver;
 pub use spread::cutoff_s;
 

@@ -25,7 +25,8 @@ use crate::engine::FlatEngine;
 use crate::field::ChannelField;
 use crate::grid::Grid;
 use crate::krylov::{Fgmres, Preconditioned};
-use crate::params::{ChannelSolverParams, SolveInfo};
+use crate::mapped_fd::MappedFd;
+use crate::params::{ChannelSolverParams, MappedPreconditioner, SolveInfo};
 use realfft::num_complex::Complex64;
 
 type C = Complex64;
@@ -101,6 +102,14 @@ pub(crate) struct Mapped {
     psi: Option<Vec<C>>,
     /// Preconditioner applications of the last solve.
     pub last_applications: usize,
+    /// The finite-difference preconditioner, once built (module `mapped_fd`).
+    fd: Option<Box<MappedFd>>,
+    /// Which preconditioner the solves use.
+    kind: MappedPreconditioner,
+    /// Preconditioner input after the slack part is removed.
+    pv: Vec<C>,
+    /// Run the finite-difference blocks on the rayon pool.
+    parallel: bool,
 }
 
 impl Mapped {
@@ -161,7 +170,16 @@ impl Mapped {
             has_previous: false,
             psi: None,
             last_applications: 0,
+            fd: None,
+            kind: MappedPreconditioner::FlatMeanGap,
+            pv: vec![C::default(); len],
+            parallel: false,
         })
+    }
+
+    /// Assembled nonzeros and build seconds of the finite-difference preconditioner, once built.
+    pub fn fd_build(&self) -> Option<(usize, f64)> {
+        self.fd.as_ref().map(|f| (f.nnz, f.build_seconds))
     }
 
     fn dot(&self, ny: usize, a: &[C], b: &[C]) -> f64 {
@@ -229,7 +247,7 @@ impl Mapped {
     }
 
     /// `out = A x` (spectral in, spectral out, Nyquist projected).
-    fn apply(&mut self, grid: &Grid, eng: &mut FlatEngine, x: &[C], out: &mut [C]) {
+    pub(crate) fn apply(&mut self, grid: &Grid, eng: &mut FlatEngine, x: &[C], out: &mut [C]) {
         let (nx, ny, nz) = (grid.nx, grid.ny, grid.nz);
         let ns = self.ns;
         let kx = eng.modes.kx.clone();
@@ -372,6 +390,31 @@ impl Mapped {
         }
     }
 
+    /// `out = M^{-1} v` with the finite-difference blocks (module `mapped_fd`): the part of `v`
+    /// along `psi` goes to the slack unknown, the rest to the per-`kz` sparse solves.
+    fn precondition_fd(&mut self, ny: usize, v: &[C], out: &mut [C]) {
+        let ns = self.ns;
+        let psi = self.psi.as_ref().filter(|p| !p.is_empty());
+        let alpha = psi.map_or(0.0, |p| self.dot(ny, v, p));
+        self.pv.copy_from_slice(v);
+        if let Some(p) = psi {
+            for (r, q) in self.pv.iter_mut().zip(p) {
+                *r -= *q * alpha;
+            }
+        }
+        let fd = self.fd.as_mut().expect("built before the first solve");
+        fd.solve(&self.pv, out, self.parallel);
+
+        // The blocks fix the T_{N-1} coefficient of the mean pressure to zero (their gauge);
+        // with the slack column it is the slack unknown.
+        if psi.is_some() {
+            for j in 0..ny {
+                out[3 * ns + j].re += alpha * alt(j);
+            }
+        }
+        self.project(ny, out);
+    }
+
     /// `out = M^{-1} v` (flat mode solve at the mean gap).
     fn precondition(&self, ny: usize, eng: &mut FlatEngine, v: &[C], out: &mut [C]) {
         let ns = self.ns;
@@ -467,8 +510,24 @@ impl Mapped {
         params: &ChannelSolverParams,
         field: &mut ChannelField,
     ) -> Result<SolveInfo, ChannelError> {
+        self.parallel = params.parallel;
+        if params.preconditioner != self.kind {
+            if params.preconditioner == MappedPreconditioner::FiniteDifference && self.fd.is_none()
+            {
+                self.fd = Some(Box::new(MappedFd::new(grid, &eng.modes.kx, &eng.modes.kz)?));
+            }
+            // `psi` and the warm start belong to the preconditioner they were computed with.
+            self.kind = params.preconditioner;
+            self.psi = None;
+            self.has_previous = false;
+        }
         if self.psi.is_none() {
+            // `psi` belongs to the operator; the flat preconditioner finds it (the blocks of
+            // `mapped_fd` border the very directions it is made of, so a stalled solve with
+            // them would return the data itself).
+            let kind = std::mem::replace(&mut self.kind, MappedPreconditioner::FlatMeanGap);
             self.compute_psi(grid, eng);
+            self.kind = kind;
         }
         let ny = grid.ny;
         let ns = self.ns;
@@ -541,7 +600,11 @@ impl Preconditioned for MappedOp<'_> {
         self.m.apply(self.grid, self.eng, x, out);
     }
     fn precondition(&mut self, v: &[C], out: &mut [C]) {
-        self.m.precondition(self.grid.ny, self.eng, v, out);
+        if self.m.kind == MappedPreconditioner::FiniteDifference {
+            self.m.precondition_fd(self.grid.ny, v, out);
+        } else {
+            self.m.precondition(self.grid.ny, self.eng, v, out);
+        }
     }
     fn dot(&self, a: &[C], b: &[C]) -> f64 {
         self.m.dot(self.grid.ny, a, b)

@@ -30,6 +30,20 @@ pub struct ChannelSolverParams {
     pub warm_start: bool,
     /// Run the per-mode solves on the rayon pool (same numbers as the sequential path).
     pub parallel: bool,
+    /// Right preconditioner of the deformed `z`-periodic channel's Krylov solve.
+    pub preconditioner: MappedPreconditioner,
+}
+
+/// Right preconditioner of the deformed `z`-periodic channel (the duct keeps its flat one).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum MappedPreconditioner {
+    /// Per spanwise wavenumber, a sparse LU of the mapped operator discretized by second-order
+    /// differences in `x` on a staggered grid (Chebyshev in `eta`, the same metric, wall, flux
+    /// and gauge rows), factored once per solver (docs/method.md).
+    #[default]
+    FiniteDifference,
+    /// The flat channel's per-mode direct solve at the mean gap (no metric terms).
+    FlatMeanGap,
 }
 
 impl Default for ChannelSolverParams {
@@ -45,6 +59,7 @@ impl Default for ChannelSolverParams {
             interpolation: Interpolation::Spectral,
             warm_start: true,
             parallel: false,
+            preconditioner: MappedPreconditioner::default(),
         }
     }
 }

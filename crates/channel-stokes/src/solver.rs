@@ -160,6 +160,17 @@ impl ChannelSolver {
         }
     }
 
+    /// Assembled nonzeros and wall seconds (assembly and sparse LU) of the finite-difference
+    /// preconditioner of a deformed `z`-periodic channel, once the first solve has built it.
+    pub fn preconditioner_build(&self) -> Option<(usize, f64)> {
+        match &self.backend {
+            Backend::Channel {
+                mapped: Some(m), ..
+            } => m.fd_build(),
+            _ => None,
+        }
+    }
+
     /// `true` for a duct (side walls at `z = +-D/2`).
     pub fn is_duct(&self) -> bool {
         matches!(self.backend, Backend::Duct { .. })

@@ -3,7 +3,7 @@
 
 mod common;
 use channel_geometry::{Channel, Spanwise};
-use channel_stokes::{ChannelError, ChannelSolver, ChannelSolverParams};
+use channel_stokes::{ChannelError, ChannelSolver, ChannelSolverParams, MappedPreconditioner};
 use common::{Constriction, Flat};
 use std::f64::consts::PI;
 use std::sync::Arc;
@@ -413,3 +413,159 @@ fn s4_draft_grid_cold_and_warm_iterations() {
         assert!(warm.iterations < cold.iterations);
     }
 }
+
+/// Resident set size of this process (Linux `/proc/self/status`), MiB; 0 elsewhere.
+fn rss_mib() -> f64 {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|t| {
+            t.lines().find(|l| l.starts_with("VmRSS:")).and_then(|l| {
+                l.split_whitespace()
+                    .nth(1)
+                    .and_then(|v| v.parse::<f64>().ok())
+            })
+        })
+        .map_or(0.0, |kb| kb / 1024.0)
+}
+
+/// One preset at one grid: background cold, the wall bump cold and moved by 0.01 warm, with
+/// each preconditioner; prints iterations and times.
+fn preset_iterations(name: &str, nx: usize, tol: f64, kind: MappedPreconditioner) -> [usize; 3] {
+    let ch = Arc::new(channel_geometry::preset(name).unwrap().build().unwrap());
+    let bump = |xc: f64| {
+        move |x: [f64; 3]| {
+            let r2 = (x[0] - xc).powi(2) + x[2].powi(2);
+            let g = (-r2 / 0.8).exp();
+            [0.3 * g, -0.5 * g * x[1].signum(), 0.1 * g * x[2]]
+        }
+    };
+    let p = ChannelSolverParams {
+        nx,
+        ny: 17,
+        nz: 24,
+        tol,
+        max_iter: 300,
+        preconditioner: kind,
+        ..Default::default()
+    };
+    let mut s = ChannelSolver::new(ch, p).unwrap();
+    let rss0 = rss_mib();
+    let t = std::time::Instant::now();
+    let (_, bg) = s.background(1.0).unwrap();
+    let t_bg = t.elapsed();
+    if let Some((nnz, secs)) = s.preconditioner_build() {
+        eprintln!(
+            "{name} {nx}x17x24: preconditioner {nnz} assembled nonzeros, built in {secs:.2} s, resident memory +{:.0} MiB over the first solve",
+            rss_mib() - rss0
+        );
+    }
+    s.set_force_with(|_| [0.0; 3]);
+    s.set_wall_velocity_with(bump(-1.5));
+    let t = std::time::Instant::now();
+    let cold = s.solve(0.0).unwrap();
+    let t_cold = t.elapsed();
+    s.set_wall_velocity_with(bump(-1.49));
+    let t = std::time::Instant::now();
+    let warm = s.solve(0.0).unwrap();
+    let t_warm = t.elapsed();
+    eprintln!(
+        "{name} {nx}x17x24 {kind:?} tol {tol:.0e}: background {} its ({t_bg:.2?}, incl. setup and null vector), bump cold {} its ({t_cold:.2?}), warm {} its ({t_warm:.2?})",
+        bg.iterations, cold.iterations, warm.iterations
+    );
+    [bg.iterations, cold.iterations, warm.iterations]
+}
+
+#[test]
+#[ignore = "measurement (docs/performance.md): cargo test --profile ci -p channel-stokes --test mapped presets_draft -- --ignored --nocapture"]
+fn presets_draft_grid_iterations_by_preconditioner() {
+    let only = std::env::var("MAPPED_PRESETS").unwrap_or_else(|_| "S4,S6,S8,A6,R6".into());
+    let nx_env = std::env::var("MAPPED_NX").ok().and_then(|v| v.parse().ok());
+    for name in only.split(',') {
+        let nx = nx_env.unwrap_or(48);
+        let mut fd = [0; 3];
+        for kind in [
+            MappedPreconditioner::FiniteDifference,
+            MappedPreconditioner::FlatMeanGap,
+        ] {
+            if kind == MappedPreconditioner::FlatMeanGap
+                && std::env::var("MAPPED_SKIP_FLAT").is_ok()
+            {
+                continue;
+            }
+            let its = preset_iterations(name, nx, 1e-8, kind);
+            if kind == MappedPreconditioner::FiniteDifference {
+                fd = its;
+            } else {
+                // The finite-difference blocks never need more iterations than the flat one.
+                assert!(
+                    fd.iter().zip(&its).all(|(a, b)| a <= b),
+                    "{name}: {fd:?} vs {its:?}"
+                );
+            }
+        }
+    }
+}
+
+/// The wall-bump problem of the S4 draft test on a small constricted grid, with a given
+/// preconditioner: `(cold iterations, field)`.
+fn small_bump_solve(
+    kind: MappedPreconditioner,
+    tol: f64,
+) -> (usize, usize, channel_stokes::ChannelField) {
+    let ch = constricted(12.0, 4.0, 6.0, 0.0, 2);
+    let p = ChannelSolverParams {
+        nx: 24,
+        ny: 13,
+        nz: 8,
+        tol,
+        max_iter: 300,
+        preconditioner: kind,
+        ..Default::default()
+    };
+    let mut s = ChannelSolver::new(ch, p).unwrap();
+    let bump = |xc: f64| {
+        move |x: [f64; 3]| {
+            let r2 = (x[0] - xc).powi(2) + x[2].powi(2);
+            let g = (-r2 / 0.8).exp();
+            [0.3 * g, -0.5 * g * x[1].signum(), 0.1 * g * x[2]]
+        }
+    };
+    s.set_force_with(|x| [0.2 * (-(x[0] * x[0])).exp(), 0.0, 0.0]);
+    s.set_wall_velocity_with(bump(-1.5));
+    let cold = s.solve(1.0).unwrap();
+    s.set_wall_velocity_with(bump(-1.49));
+    let warm = s.solve(1.0).unwrap();
+    (cold.iterations, warm.iterations, s.field().clone())
+}
+
+#[test]
+fn finite_difference_preconditioner_converges_to_the_flat_preconditioned_solution() {
+    // Both solves reach a relative residual of 1e-10; the solutions then differ by at most
+    // the condition number times that: 1e-7 of the largest velocity leaves a factor 1000.
+    let (_, _, a) = small_bump_solve(MappedPreconditioner::FiniteDifference, 1e-10);
+    let (_, _, b) = small_bump_solve(MappedPreconditioner::FlatMeanGap, 1e-10);
+    let (mut diff, mut scale): (f64, f64) = (0.0, 0.0);
+    for c in 0..3 {
+        for (x, y) in a.grid_values(c).iter().zip(b.grid_values(c)) {
+            diff = diff.max((x - y).abs());
+            scale = scale.max(x.abs());
+        }
+    }
+    assert!(diff < 1e-7 * scale, "difference {diff:e}, scale {scale:e}");
+}
+
+#[test]
+fn finite_difference_preconditioner_iteration_counts_stay_low() {
+    // Regression guard, measured on this 24 x 13 x 8 grid (l = 6, gap 4 -> 1.6) at 1e-8 when
+    // the finite-difference preconditioner was introduced: cold 15 / warm 12 iterations (flat
+    // preconditioner: 40 / 34). The bounds leave a 1/3 margin over the measured counts and stay
+    // far below the flat ones.
+    let (cold, warm, _) = small_bump_solve(MappedPreconditioner::FiniteDifference, 1e-8);
+    let (fcold, fwarm, _) = small_bump_solve(MappedPreconditioner::FlatMeanGap, 1e-8);
+    eprintln!("finite differences: cold {cold}, warm {warm}; flat: cold {fcold}, warm {fwarm}");
+    assert!(cold <= COLD_BOUND && warm <= WARM_BOUND, "{cold} / {warm}");
+    assert!(cold < fcold && warm < fwarm);
+}
+/// Bounds of `finite_difference_preconditioner_iteration_counts_stay_low` (measured 15 / 12).
+const COLD_BOUND: usize = 20;
+const WARM_BOUND: usize = 16;
