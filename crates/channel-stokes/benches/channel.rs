@@ -79,6 +79,9 @@ fn duct() -> Arc<Channel> {
 }
 
 fn bench_duct(c: &mut Criterion) {
+    if std::env::var_os("CHANNEL_BENCH_PRESETS_ONLY").is_some() {
+        return;
+    }
     let mut g = c.benchmark_group("channel-stokes");
     g.sample_size(10)
         .measurement_time(Duration::from_secs(3))
@@ -157,6 +160,9 @@ fn bench_duct(c: &mut Criterion) {
 }
 
 fn bench(c: &mut Criterion) {
+    if std::env::var_os("CHANNEL_BENCH_PRESETS_ONLY").is_some() {
+        return;
+    }
     if std::env::var_os("CHANNEL_BENCH_DUCT_ONLY").is_some() {
         return;
     }
@@ -244,9 +250,12 @@ fn bench(c: &mut Criterion) {
 /// 48 x 17 x 24 (R6 also at its wall-resolving floor 144 x 17 x 24), one thread, with the
 /// finite-difference and the flat preconditioner; data: a capsule-sized wall-velocity bump at
 /// `x = -1.5` near the top wall, moved by 0.01 between warm solves (one time step). Opt-in
-/// (`CHANNEL_BENCH_PRESETS=1`, about 10 minutes); `CHANNEL_BENCH_PRESET_NAMES=S4,R6` selects.
+/// (`CHANNEL_BENCH_PRESETS=1`, about 10 minutes; `CHANNEL_BENCH_PRESETS_ONLY=1` runs only these);
+/// `CHANNEL_BENCH_PRESET_NAMES=S4,R6` selects.
 fn bench_presets(c: &mut Criterion) {
-    if std::env::var_os("CHANNEL_BENCH_PRESETS").is_none() {
+    if std::env::var_os("CHANNEL_BENCH_PRESETS").is_none()
+        && std::env::var_os("CHANNEL_BENCH_PRESETS_ONLY").is_none()
+    {
         return;
     }
     let names =

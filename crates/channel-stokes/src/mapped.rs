@@ -511,13 +511,21 @@ impl Mapped {
         field: &mut ChannelField,
     ) -> Result<SolveInfo, ChannelError> {
         self.parallel = params.parallel;
-        if params.preconditioner != self.kind {
-            if params.preconditioner == MappedPreconditioner::FiniteDifference && self.fd.is_none()
+        // Finite differences unless their factors would exceed the memory budget.
+        let wanted = match params.preconditioner {
+            MappedPreconditioner::FiniteDifference
+                if MappedFd::estimated_bytes(grid) > FD_MEMORY_BUDGET =>
             {
+                MappedPreconditioner::FlatMeanGap
+            }
+            k => k,
+        };
+        if wanted != self.kind {
+            if wanted == MappedPreconditioner::FiniteDifference && self.fd.is_none() {
                 self.fd = Some(Box::new(MappedFd::new(grid, &eng.modes.kx, &eng.modes.kz)?));
             }
             // `psi` and the warm start belong to the preconditioner they were computed with.
-            self.kind = params.preconditioner;
+            self.kind = wanted;
             self.psi = None;
             self.has_previous = false;
         }
@@ -585,6 +593,12 @@ impl Mapped {
         })
     }
 }
+
+/// Largest estimated factor memory of the finite-difference preconditioner
+/// ([`MappedFd::estimated_bytes`]); above it the flat preconditioner is used. R6 at
+/// 144 x 17 x 24 (estimate 0.8 GB, measured +0.74 GiB resident) fits; the driver's background
+/// grids (4x in `x`, 2x across the gap, `nz = 1`) of R6 (1.0 GB) and the paper grid do not.
+const FD_MEMORY_BUDGET: f64 = 0.9e9;
 
 /// Krylov iterations spent on `psi` (once per solver).
 const PSI_ITERATIONS: usize = 60;

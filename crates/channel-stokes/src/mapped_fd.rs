@@ -123,6 +123,16 @@ fn alt(j: usize) -> f64 {
 }
 
 impl MappedFd {
+    /// Estimated bytes of the factors for `grid`: about `8 (4 ny)^2` stored entries (value and
+    /// index, 12 bytes) per `x` column and block, from the measured +743 MiB of R6 at
+    /// 144 x 17 x 24 (12 blocks).
+    pub fn estimated_bytes(grid: &Grid) -> f64 {
+        let nzc = grid.nz / 2 + 1;
+        let blocks = if grid.nz > 1 { nzc - 1 } else { 1 };
+        let nb = (4 * grid.ny) as f64;
+        100.0 * blocks as f64 * grid.nx as f64 * nb * nb
+    }
+
     /// Assembles and factors the blocks of every `kz` of `grid` (a `z`-periodic channel).
     pub fn new(grid: &Grid, kx: &[f64], kz: &[f64]) -> Result<Self, ChannelError> {
         let start = std::time::Instant::now();
