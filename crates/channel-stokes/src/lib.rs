@@ -29,7 +29,9 @@
 //!   wavevector-aligned frame (module `flat`), solved by a stored inverse per distinct `k^2`;
 //!   exact to round-off for polynomial-in-`y` solutions (Poiseuille, Couette).
 //! - Deformed walls: the Stokes operator in `(x, eta, z)` with variable coefficients, solved by
-//!   right-preconditioned flexible GMRES; the preconditioner is the flat solve at the mean gap.
+//!   right-preconditioned flexible GMRES; the preconditioner is, per spanwise wavenumber, a
+//!   sparse LU of the same operator discretized by staggered second-order differences in `x`
+//!   (module `mapped_fd`; [`MappedPreconditioner`]), or the flat solve at the mean gap.
 //!   The mean pressure's `T_{N-1}` mode, invisible to every collocation row, carries the left
 //!   null vector of the operator as a slack column, so wall data whose discrete net injection
 //!   is not zero stays solvable: the solution then satisfies every row but a multiple of that

@@ -428,6 +428,26 @@ fn rss_mib() -> f64 {
         .map_or(0.0, |kb| kb / 1024.0)
 }
 
+/// The iterations of a solve, `max_iter` (300) for one that did not converge.
+fn solved(r: Result<channel_stokes::SolveInfo, ChannelError>) -> channel_stokes::SolveInfo {
+    match r {
+        Ok(i) => i,
+        Err(ChannelError::NotConverged {
+            iterations,
+            residual,
+            ..
+        }) => {
+            eprintln!("not converged: residual {residual:.1e} after {iterations}");
+            channel_stokes::SolveInfo {
+                iterations,
+                residual,
+                ..Default::default()
+            }
+        }
+        Err(e) => panic!("{e}"),
+    }
+}
+
 /// One preset at one grid: background cold, the wall bump cold and moved by 0.01 warm, with
 /// each preconditioner; prints iterations and times.
 fn preset_iterations(name: &str, nx: usize, tol: f64, kind: MappedPreconditioner) -> [usize; 3] {
@@ -462,11 +482,11 @@ fn preset_iterations(name: &str, nx: usize, tol: f64, kind: MappedPreconditioner
     s.set_force_with(|_| [0.0; 3]);
     s.set_wall_velocity_with(bump(-1.5));
     let t = std::time::Instant::now();
-    let cold = s.solve(0.0).unwrap();
+    let cold = solved(s.solve(0.0));
     let t_cold = t.elapsed();
     s.set_wall_velocity_with(bump(-1.49));
     let t = std::time::Instant::now();
-    let warm = s.solve(0.0).unwrap();
+    let warm = solved(s.solve(0.0));
     let t_warm = t.elapsed();
     eprintln!(
         "{name} {nx}x17x24 {kind:?} tol {tol:.0e}: background {} its ({t_bg:.2?}, incl. setup and null vector), bump cold {} its ({t_cold:.2?}), warm {} its ({t_warm:.2?})",
