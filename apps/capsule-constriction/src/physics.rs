@@ -155,6 +155,10 @@ fn background_flow(
             bp.nx *= 2;
         }
         bp.tol = bp.tol.min(1e-8);
+        // A one-off solve on a grid 8x the run's: the flat preconditioner (the sparse factors
+        // of the finite-difference one grow faster than their estimate on such grids: more
+        // than 8 GB for S4's 384 x 33 background).
+        bp.preconditioner = channel_stokes::MappedPreconditioner::FlatMeanGap;
     }
     Ok(ChannelSolver::new(channel.clone(), bp)?.background(u)?.0)
 }
