@@ -677,3 +677,88 @@ fn tn_coefficient(line: &[C]) -> f64 {
     }
     s / n as f64
 }
+
+#[cfg(test)]
+mod fd_tests {
+    //! The finite-difference preconditioner (module `mapped_fd`) against this module's
+    //! spectral operator (here, not there: `mapped` already depends on `mapped_fd`).
+    use super::*;
+    use crate::engine::FlatEngine;
+    use crate::mapped_fd::MappedFd;
+    use channel_geometry::{Channel, ConstrictionWall, Spanwise, WallSide};
+    use std::f64::consts::PI;
+    use std::sync::Arc;
+
+    /// Smooth periodic constriction (`l = L`, `d = 2`: `sin^2` over the whole period).
+    fn smooth_channel() -> Arc<Channel> {
+        let (l, h) = (8.0, 2.4);
+        Arc::new(Channel {
+            length: l,
+            depth: 4.0,
+            spanwise: Spanwise::Periodic,
+            bottom: Box::new(ConstrictionWall::new(
+                WallSide::Bottom,
+                l,
+                4.0,
+                l,
+                h,
+                0.0,
+                2.0,
+            )),
+            top: Box::new(ConstrictionWall::new(WallSide::Top, l, 4.0, l, h, 0.0, 2.0)),
+        })
+    }
+
+    /// `max |B^{-1} A x - x|` over the velocity and the pressure gradient for a smooth field
+    /// `x` (spanwise modes 0 and 1), `A` the spectral mapped operator, on an `nx x 17 x 4` grid.
+    fn inverse_defect(nx: usize) -> f64 {
+        let grid = Grid::new(smooth_channel(), nx, 17, 4).unwrap();
+        let mut eng = FlatEngine::new(&grid, grid.mean_gap(), false).unwrap();
+        let mut mapped = Mapped::new(&grid).unwrap();
+        let (kx, kz) = (2.0 * PI / grid.length, 2.0 * PI / grid.depth);
+        let field = |f: usize, x: f64, e: f64, z: f64| -> f64 {
+            let a = (kx * x + 0.3 * f as f64).sin() * (1.3 * e + 0.2 * f as f64).cos();
+            let b = (kx * x).cos() * (0.7 * e).sin() * (kz * z).cos();
+            a + 0.5 * b + 0.1 * f as f64 * e * e
+        };
+        let ny = grid.ny;
+        let ns = grid.nx * (grid.nz / 2 + 1) * ny;
+        let mut x = vec![C::default(); 4 * ns + 1];
+        for f in 0..4 {
+            let mut phys = vec![0.0; grid.len()];
+            for ix in 0..grid.nx {
+                for iy in 0..ny {
+                    for iz in 0..grid.nz {
+                        let xx = grid.x0 + ix as f64 * grid.dx();
+                        phys[grid.index(ix, iy, iz)] = field(f, xx, grid.eta[iy], grid.z(iz));
+                    }
+                }
+            }
+            eng.fft
+                .forward(ny, &phys, &mut x[f * ns..(f + 1) * ns], &mut eng.xs);
+        }
+        x[4 * ns] = C::new(0.3, 0.1);
+        let mut ax = vec![C::default(); 4 * ns + 1];
+        mapped.apply(&grid, &mut eng, &x, &mut ax);
+        let mut fd = MappedFd::new(&grid, &eng.modes.kx, &eng.modes.kz).unwrap();
+        let mut y = vec![C::default(); 4 * ns + 1];
+        fd.solve(&ax, &mut y, false);
+        let mut err: f64 = 0.0;
+        for k in 0..3 * ns {
+            err = err.max((y[k] - x[k]).norm());
+        }
+        err.max((y[4 * ns] - x[4 * ns]).norm())
+    }
+
+    #[test]
+    fn finite_difference_blocks_invert_the_spectral_operator_to_second_order() {
+        // B approximates A to O(dx^2) on smooth fields (eta is spectral in both), so
+        // B^{-1} A x - x = O(dx^2): each doubling of nx divides the defect by 4; 3 allows for
+        // the pre-asymptotic range at 16 points.
+        let e: Vec<f64> = [16, 32, 64].iter().map(|&n| inverse_defect(n)).collect();
+        eprintln!("defects {e:?}");
+        for w in e.windows(2) {
+            assert!(w[1] < w[0] / 3.0, "{e:?}");
+        }
+    }
+}
