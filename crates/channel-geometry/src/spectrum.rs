@@ -10,7 +10,7 @@ use crate::Channel;
 use std::f64::consts::PI;
 
 /// Sample points per grid cell at which the interpolation error is measured.
-const SAMPLES_PER_CELL: usize = 8;
+pub const SAMPLES_PER_CELL: usize = 8;
 
 /// Maximum over both walls of `|y(x) - I_nx y(x)|`, where `I_nx` is the trigonometric
 /// interpolant of `y` on the `nx` points `x_i = -L/2 + i L/nx` without its Nyquist mode,

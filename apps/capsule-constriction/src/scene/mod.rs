@@ -41,7 +41,7 @@ pub use load::{SceneSource, load_scene, scene_to_toml};
 pub use overrides::{closest_key, parse_override, scene_keys};
 pub use presets::{Fidelity, SCENE_PRESETS};
 pub use resolve::{POINTS_PER_CONSTRICTION, constriction_nx};
-pub use resolve::{WALL_RESOLUTION_FRACTION, wall_resolution_nx};
+pub use resolve::{WALL_RESOLUTION_FRACTION, WALL_RESOLUTION_MAX_NX, wall_resolution_nx};
 pub use resolved::{CapsuleConfig, ProtocolConfig, ResolutionConfig, Scene};
 pub use sections::{FlowConfig, GeometryConfig, MembraneConfig, OutputConfig};
 pub use walls::WallTable;
