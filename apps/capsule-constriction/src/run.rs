@@ -560,7 +560,8 @@ fn drive(
 
             // ---- snapshots
             let ve = scene.output.vtk_every as u64;
-            if ve > 0 && ((ck.next_row - 1).is_multiple_of(ve) || ck.finished) {
+            let snapshot = ve > 0 && ((ck.next_row - 1).is_multiple_of(ve) || ck.finished);
+            if snapshot {
                 let file = format!("membrane_{:05}.vtp", ck.next_row - 1);
                 let txt = display_vtp(&scene, shape, y, &ubuf, &mem)?;
                 output::write_atomic(&dir.join(&file), txt.as_bytes())?;
@@ -574,25 +575,11 @@ fn drive(
                     &dir.join("membrane.pvd"),
                     output::pvd_text_with(&ck.snapshots, walls).as_bytes(),
                 )?;
-                if scene.output.flow_slices {
-                    flow_slice(
-                        &mut ck,
-                        &mut *model,
-                        &scene,
-                        y,
-                        row.t,
-                        row.x_c,
-                        &dir,
-                        &mut log,
-                    )?;
-                }
             }
-            if scene.output.flow_slices
-                && ck.phase == Phase::Release
-                && !ck.throat_slice
-                && row.x_c >= 0.0
-            {
-                ck.throat_slice = true;
+            // A flow slice with each snapshot and at the throat passage: one slice per row.
+            let throat = ck.phase == Phase::Release && !ck.throat_slice && row.x_c >= 0.0;
+            if scene.output.flow_slices && (snapshot || throat) {
+                ck.throat_slice |= throat;
                 flow_slice(
                     &mut ck,
                     &mut *model,
