@@ -8,7 +8,7 @@ use ggem_stokes::{SplitInfo, SplitPlan};
 use std::sync::Arc;
 
 use crate::error::DriverError;
-use crate::lagged::{restore_smooth, save_smooth};
+use crate::lagged::{GlobalLag, restore_smooth, save_smooth};
 use crate::mechanics::{CapsuleMechanics, spectral_state_methods};
 use crate::model::{MembraneData, SpectralDiag, VelocityModel};
 
@@ -16,6 +16,7 @@ use crate::model::{MembraneData, SpectralDiag, VelocityModel};
 pub struct ChannelModel {
     mech: CapsuleMechanics,
     split: SplitPlan<ChannelSolver>,
+    lag: GlobalLag,
     background: ChannelField,
     geometry: Arc<channel_geometry::Channel>,
     vel: Vec<[f64; 3]>,
@@ -45,6 +46,7 @@ impl ChannelModel {
         ChannelModel {
             mech,
             split,
+            lag: GlobalLag::new(crate::scene::GlobalLagKind::Hold),
             background,
             geometry,
             vel: vec![[0.0; 3]; n],
@@ -56,6 +58,12 @@ impl ChannelModel {
             gmres_iterations: 0,
             events: Vec::new(),
         }
+    }
+
+    /// The model with the lag rule `kind` for the global part between refreshes.
+    pub fn with_global_lag(mut self, kind: crate::scene::GlobalLagKind) -> Self {
+        self.lag = GlobalLag::new(kind);
+        self
     }
 
     /// Log lines of one split evaluation: the wall correction switching, a stagnated solve.
@@ -97,15 +105,15 @@ impl ChannelModel {
 impl VelocityModel for ChannelModel {
     fn velocity(
         &mut self,
-        _t: f64,
+        t: f64,
         x: &[f64],
         out: &mut [f64],
         refresh_global: bool,
     ) -> Result<(), DriverError> {
         let surface = self.mech.surface(x)?;
-        let info = self
-            .split
-            .velocity_into(surface, refresh_global, &mut self.vel)?;
+        let info =
+            self.lag
+                .velocity_into(&mut self.split, surface, t, refresh_global, &mut self.vel)?;
         self.record(&info);
         // The background is evaluated like the global part (the solver's interpolation).
         let how = self.split.global().params().interpolation;
@@ -156,9 +164,9 @@ impl VelocityModel for ChannelModel {
         true
     }
     fn save_state(&self) -> Vec<f64> {
-        // [solves, GMRES iterations, lagged smooth velocity].
+        // [solves, GMRES iterations, lagged global part (crate::lagged)].
         let mut s = vec![self.solves as f64, self.gmres_iterations as f64];
-        save_smooth(&self.split, &mut s);
+        self.lag.save(&self.split, &mut s);
         s
     }
     fn load_state(&mut self, s: &[f64]) -> Result<(), DriverError> {
@@ -166,7 +174,7 @@ impl VelocityModel for ChannelModel {
             self.solves = s[0] as u64;
             self.gmres_iterations = s[1] as u64;
         }
-        restore_smooth(&mut self.split, &s[s.len().min(2)..])
+        self.lag.restore(&mut self.split, &s[s.len().min(2)..])
     }
     fn mean_flow_velocity(&self, x: f64) -> Option<f64> {
         let q = self.geometry.flow_rate_for_mean_velocity(self.u_mean);

@@ -1,10 +1,139 @@
-//! The split plan's lagged global part in a model's saved state (checkpoints): with
-//! `resolution.global_every > 1` the last smooth velocity determines the next steps, so it is
-//! saved after the model's counters and restored before the run continues.
+//! The split plan's lagged global part (`resolution.global_every > 1`, docs/method.md, Time
+//! stepping): how it is carried between refreshes (`resolution.global_lag`) and how it is saved
+//! in a model's state (checkpoints), so that a resumed run continues bit for bit.
+//!
+//! `hold` reuses the last solve's velocity at each surface point (a zeroth-order hold in time:
+//! its error grows like the lag window). `linear` extrapolates point by point from the last two
+//! solves, `v(t) = v1 + (t - t1) (v1 - v0) / (t1 - t0)` (first-order hold: the error grows like
+//! the window squared). Both follow the surface points (material points), not fixed positions:
+//! the global part moves with the capsule.
 
-use ggem_stokes::{GlobalSolver, SplitPlan};
+use ggem_stokes::{GlobalSolver, SplitInfo, SplitPlan, SplitSurface};
 
 use crate::error::DriverError;
+use crate::scene::GlobalLagKind;
+
+/// Linear extrapolation in time through `(t0, v0)` and `(t1, v1)`, evaluated at `t`, into
+/// `out` (element by element; `v1` held when `t1 <= t0`).
+pub fn extrapolate_linear(
+    t: f64,
+    (t0, v0): (f64, &[f64]),
+    (t1, v1): (f64, &[f64]),
+    out: &mut [f64],
+) {
+    let c = if t1 > t0 { (t - t1) / (t1 - t0) } else { 0.0 };
+    for ((o, a), b) in out.iter_mut().zip(v0).zip(v1) {
+        *o = b + c * (b - a);
+    }
+}
+
+/// The global part of a split plan between refreshes: held or extrapolated.
+#[derive(Clone, Debug)]
+pub struct GlobalLag {
+    kind: GlobalLagKind,
+    /// The last solves (at most two, oldest first): time and global part at the surface points.
+    history: Vec<(f64, Vec<[f64; 3]>)>,
+    buf: Vec<[f64; 3]>,
+}
+
+impl GlobalLag {
+    /// A lag rule without any solve yet.
+    pub fn new(kind: GlobalLagKind) -> Self {
+        GlobalLag {
+            kind,
+            history: Vec::new(),
+            buf: Vec::new(),
+        }
+    }
+
+    /// The rule.
+    pub fn kind(&self) -> GlobalLagKind {
+        self.kind
+    }
+
+    /// [`SplitPlan::velocity_into`] at time `t` under this rule: without `refresh` and with two
+    /// earlier solves, `linear` first replaces the plan's global part by its extrapolation to
+    /// `t`; a solve is recorded (a second solve at the same time replaces the first: a
+    /// rejected step's first stage).
+    pub fn velocity_into<G: GlobalSolver>(
+        &mut self,
+        plan: &mut SplitPlan<G>,
+        surface: SplitSurface<'_>,
+        t: f64,
+        refresh: bool,
+        out: &mut [[f64; 3]],
+    ) -> Result<SplitInfo, DriverError> {
+        let linear = self.kind == GlobalLagKind::Linear;
+        if linear && !refresh && self.history.len() == 2 && plan.smooth_velocity().is_some() {
+            let (t0, v0) = &self.history[0];
+            let (t1, v1) = &self.history[1];
+            self.buf.resize(v1.len(), [0.0; 3]);
+            extrapolate_linear(
+                t,
+                (*t0, v0.as_flattened()),
+                (*t1, v1.as_flattened()),
+                self.buf.as_flattened_mut(),
+            );
+            plan.set_smooth_velocity(&self.buf)?;
+        }
+        let info = plan.velocity_into(surface, refresh, out)?;
+        if linear && info.global_solved {
+            if let Some(v) = plan.smooth_velocity() {
+                match self.history.last_mut() {
+                    Some((tl, vl)) if *tl == t => vl.copy_from_slice(v),
+                    _ => {
+                        if self.history.len() == 2 {
+                            self.history.remove(0);
+                        }
+                        self.history.push((t, v.to_vec()));
+                    }
+                }
+            }
+        }
+        Ok(info)
+    }
+
+    /// Appends what the next steps need to `state`: the plan's lagged global part (`3 n`
+    /// values) under `hold`; under `linear` the last solve and its time, then the one before
+    /// and its time (`3 n + 1` or `6 n + 2` values; the plan's own part may be an
+    /// extrapolation, the solves are what continue the run).
+    pub fn save<G: GlobalSolver>(&self, plan: &SplitPlan<G>, state: &mut Vec<f64>) {
+        if self.kind == GlobalLagKind::Hold || self.history.is_empty() {
+            save_smooth(plan, state);
+            return;
+        }
+        for (t, v) in self.history.iter().rev() {
+            state.extend(v.iter().flatten());
+            state.push(*t);
+        }
+    }
+
+    /// Restores what [`GlobalLag::save`] wrote (anything else forgets the global part: the next
+    /// evaluation solves).
+    pub fn restore<G: GlobalSolver>(
+        &mut self,
+        plan: &mut SplitPlan<G>,
+        s: &[f64],
+    ) -> Result<(), DriverError> {
+        self.history.clear();
+        let n3 = 3 * plan.single_layer().grid_len();
+        if self.kind == GlobalLagKind::Hold || s.len() == n3 || s.is_empty() {
+            return restore_smooth(plan, s);
+        }
+        if s.len() != n3 + 1 && s.len() != 2 * n3 + 2 {
+            plan.invalidate_global();
+            return Ok(());
+        }
+        let points = |c: &[f64]| -> Vec<[f64; 3]> {
+            c.chunks_exact(3).map(|p| [p[0], p[1], p[2]]).collect()
+        };
+        for rec in s.chunks_exact(n3 + 1).rev() {
+            self.history.push((rec[n3], points(&rec[..n3])));
+        }
+        plan.set_smooth_velocity(&points(&s[..n3]))?;
+        Ok(())
+    }
+}
 
 /// Appends the plan's lagged smooth velocity (`3 n` values), when it has one, to `state`.
 pub fn save_smooth<G: GlobalSolver>(plan: &SplitPlan<G>, state: &mut Vec<f64>) {
@@ -25,4 +154,21 @@ pub fn restore_smooth<G: GlobalSolver>(
         plan.invalidate_global();
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn linear_extrapolation_is_exact_on_lines_and_holds_on_a_single_time() {
+        // v(t) = 2 - 3 t and 0.5 + t, sampled at t = 1 and 1.5, extrapolated to 2.25.
+        let v0 = [2.0 - 3.0, 1.5];
+        let v1 = [2.0 - 4.5, 2.0];
+        let mut out = [0.0; 2];
+        extrapolate_linear(2.25, (1.0, &v0), (1.5, &v1), &mut out);
+        assert!((out[0] - (2.0 - 6.75)).abs() < 1e-14 && (out[1] - 2.75).abs() < 1e-14);
+        extrapolate_linear(2.25, (1.5, &v0), (1.5, &v1), &mut out);
+        assert_eq!(out, v1);
+    }
 }

@@ -244,7 +244,11 @@ pub struct RadialRelaxation {
     pub drift_omega: f64,
     /// Treat the drift as a lagged global part.
     pub lagged_drift: bool,
-    cached: Option<f64>,
+    /// Extrapolate the lagged drift linearly from its last two refreshes
+    /// ([`crate::lagged::extrapolate_linear`]) instead of holding the last one.
+    pub lag_linear: bool,
+    /// The last refreshes of the lagged drift factor (at most two, oldest first): `(t, factor)`.
+    solved: Vec<(f64, f64)>,
     solves: u64,
 }
 
@@ -258,7 +262,8 @@ impl RadialRelaxation {
             drift,
             drift_omega: 0.0,
             lagged_drift: false,
-            cached: None,
+            lag_linear: false,
+            solved: Vec::new(),
             solves: 0,
         }
     }
@@ -295,11 +300,29 @@ impl VelocityModel for RadialRelaxation {
         refresh: bool,
     ) -> Result<(), DriverError> {
         let f = if self.lagged_drift {
-            if refresh || self.cached.is_none() {
-                self.cached = Some(self.drift_factor(t));
-                self.solves += 1;
+            match self.solved.as_slice() {
+                [.., last] if !refresh && !self.lag_linear => last.1,
+                [a, b] if !refresh => {
+                    let mut o = [0.0];
+                    crate::lagged::extrapolate_linear(t, (a.0, &[a.1]), (b.0, &[b.1]), &mut o);
+                    o[0]
+                }
+                [.., last] if !refresh => last.1,
+                _ => {
+                    let f = self.drift_factor(t);
+                    match self.solved.last_mut() {
+                        Some(l) if l.0 == t => *l = (t, f),
+                        _ => {
+                            if self.solved.len() == 2 {
+                                self.solved.remove(0);
+                            }
+                            self.solved.push((t, f));
+                        }
+                    }
+                    self.solves += 1;
+                    f
+                }
             }
-            self.cached.unwrap_or(1.0)
         } else {
             self.solves += 1;
             self.drift_factor(t)
@@ -335,29 +358,25 @@ impl VelocityModel for RadialRelaxation {
         self.solves
     }
     fn save_state(&self) -> Vec<f64> {
-        match self.cached {
-            Some(c) => vec![c, self.solves as f64],
-            None => vec![self.solves as f64],
+        // [solves, then (t, factor) of each kept refresh, oldest first].
+        let mut v = vec![self.solves as f64];
+        for (t, f) in &self.solved {
+            v.extend([*t, *f]);
         }
+        v
     }
     fn load_state(&mut self, s: &[f64]) -> Result<(), DriverError> {
         match s {
-            [c, n] => {
-                self.cached = Some(*c);
+            [n, rest @ ..] if rest.len() <= 4 && rest.len() % 2 == 0 => {
                 self.solves = *n as u64;
+                self.solved = rest.chunks_exact(2).map(|c| (c[0], c[1])).collect();
+                Ok(())
             }
-            [n] => {
-                self.cached = None;
-                self.solves = *n as u64;
-            }
-            _ => {
-                return Err(DriverError::Checkpoint {
-                    path: "(model state)".into(),
-                    reason: format!("expected 1 or 2 values, got {}", s.len()),
-                });
-            }
+            _ => Err(DriverError::Checkpoint {
+                path: "(model state)".into(),
+                reason: format!("expected 1, 3 or 5 values, got {}", s.len()),
+            }),
         }
-        Ok(())
     }
     fn has_global_part(&self) -> bool {
         self.lagged_drift

@@ -16,7 +16,8 @@
 //! ([`ShearModel`]); in a channel the [`SplitPlan`] over `channel-stokes`' [`ChannelSolver`]
 //! (local part, near-singular wall correction, flux compensation, global solve: one call) plus
 //! the background flow ([`ChannelModel`]). The lagged global part is the plan's
-//! (`resolution.global_every`).
+//! (`resolution.global_every`), held or extrapolated between refreshes by [`crate::lagged`]
+//! (`resolution.global_lag`).
 //!
 //! The velocity is analyzed back to coefficients (exact on degree-`p` fields, the projection
 //! otherwise), so the integrated shape is always the band-limited degree-`p` surface.
@@ -66,7 +67,7 @@ impl ShearModel {
             let ws = single.workspace();
             FreeSpaceFluid::Direct(Box::new((single, ws)))
         };
-        Ok(ShearModel::assemble(mech, fluid, gdot))
+        Ok(ShearModel::assemble(mech, fluid, gdot).with_global_lag(scene.resolution.global_lag))
     }
 }
 
@@ -88,9 +89,10 @@ impl ChannelModel {
         let solver = ChannelSolver::new(channel.clone(), params)?;
         let split = SplitPlan::new(split, single_layer_plan(scene)?, solver, Parallelism::Rayon)?
             .with_wall_skip_distance(r.wall_skip_distance)?;
-        Ok(ChannelModel::assemble(
-            mech, split, background, channel, flat, u,
-        ))
+        Ok(
+            ChannelModel::assemble(mech, split, background, channel, flat, u)
+                .with_global_lag(r.global_lag),
+        )
     }
 }
 

@@ -6,7 +6,7 @@ use ggem_stokes::single_layer::{Parallelism, SingleLayerPlan, SingleLayerWorkspa
 use ggem_stokes::{FreeSpace, SplitPlan, Stokeslet};
 
 use crate::error::DriverError;
-use crate::lagged::{restore_smooth, save_smooth};
+use crate::lagged::GlobalLag;
 use crate::mechanics::{CapsuleMechanics, spectral_state_methods};
 use crate::model::{MembraneData, SpectralDiag, VelocityModel};
 
@@ -23,6 +23,7 @@ pub struct ShearModel {
     mech: CapsuleMechanics,
     fluid: FreeSpaceFluid,
     gdot: f64,
+    lag: GlobalLag,
     vel: Vec<[f64; 3]>,
     solves: u64,
 }
@@ -36,16 +37,23 @@ impl ShearModel {
             mech,
             fluid,
             gdot,
+            lag: GlobalLag::new(crate::scene::GlobalLagKind::Hold),
             vel: vec![[0.0; 3]; n],
             solves: 0,
         }
+    }
+
+    /// The model with the lag rule `kind` for the split's global part between refreshes.
+    pub fn with_global_lag(mut self, kind: crate::scene::GlobalLagKind) -> Self {
+        self.lag = GlobalLag::new(kind);
+        self
     }
 }
 
 impl VelocityModel for ShearModel {
     fn velocity(
         &mut self,
-        _t: f64,
+        t: f64,
         x: &[f64],
         out: &mut [f64],
         refresh_global: bool,
@@ -68,7 +76,9 @@ impl VelocityModel for ShearModel {
                 self.solves += 1;
             }
             FreeSpaceFluid::Split(plan) => {
-                let info = plan.velocity_into(surface, refresh_global, &mut self.vel)?;
+                let info =
+                    self.lag
+                        .velocity_into(plan, surface, t, refresh_global, &mut self.vel)?;
                 self.solves += u64::from(info.global_solved);
             }
         }
@@ -109,7 +119,7 @@ impl VelocityModel for ShearModel {
         // [solves, lagged smooth velocity (split mode)].
         let mut s = vec![self.solves as f64];
         if let FreeSpaceFluid::Split(plan) = &self.fluid {
-            save_smooth(plan, &mut s);
+            self.lag.save(plan, &mut s);
         }
         s
     }
@@ -118,7 +128,7 @@ impl VelocityModel for ShearModel {
             self.solves = *first as u64;
         }
         if let FreeSpaceFluid::Split(plan) = &mut self.fluid {
-            restore_smooth(plan, &s[s.len().min(1)..])?;
+            self.lag.restore(plan, &s[s.len().min(1)..])?;
         }
         Ok(())
     }

@@ -31,6 +31,7 @@ fn relax(s: &Scene, lagged: bool) -> Box<dyn VelocityModel> {
     let mut m = RadialRelaxation::new(2.0, 1.1, [s.capsule.x, 0.0, 0.0], [1.0, 0.0, 0.0]);
     m.drift_omega = 1.3;
     m.lagged_drift = lagged;
+    m.lag_linear = s.resolution.global_lag == capsule_constriction::scene::GlobalLagKind::Linear;
     Box::new(m)
 }
 
@@ -145,22 +146,28 @@ fn hold_then_release_follows_the_closed_form() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-fn run_uninterrupted_and_resumed(lagged: bool, ge: &str) {
-    let sets = [
+fn run_uninterrupted_and_resumed(lagged: bool, extra: &[&str]) {
+    let mut sets = vec![
         "output.dt=0.25",
         "output.vtk_every=3",
         "output.checkpoint_every=2",
         "resolution.sh_degree=6",
         "protocol.hold_max_time=2",
         "protocol.x_end=-5",
-        ge,
     ];
+    sets.extend_from_slice(extra);
     let s = scene("S4", &sets);
-    let d1 = tmpdir(&format!("full{lagged}"));
+    // One directory name per variant (the tests run in parallel).
+    let tag: String = extra
+        .concat()
+        .chars()
+        .filter(char::is_ascii_alphanumeric)
+        .collect();
+    let d1 = tmpdir(&format!("full{lagged}{tag}"));
     run_scene(&s, relax(&s, lagged), &opts(&d1, None)).unwrap();
     // Interrupted in the hold (row 7) and among the rows by x_c after the release (row 20).
     for stop in [7, 20] {
-        let d2 = tmpdir(&format!("split{lagged}{stop}"));
+        let d2 = tmpdir(&format!("split{lagged}{tag}{stop}"));
         let part = run_scene(&s, relax(&s, lagged), &opts(&d2, Some(stop))).unwrap();
         assert!(!part.summary.finished);
         let ck = read_checkpoint(&d2).unwrap();
@@ -183,21 +190,27 @@ fn run_uninterrupted_and_resumed(lagged: bool, ge: &str) {
 
 #[test]
 fn resume_reproduces_an_uninterrupted_run_bit_for_bit() {
-    run_uninterrupted_and_resumed(false, "resolution.global_every=1");
+    run_uninterrupted_and_resumed(false, &["resolution.global_every=1"]);
 }
 
 #[test]
 fn resume_is_bit_exact_with_a_lagged_global_part() {
-    run_uninterrupted_and_resumed(true, "resolution.global_every=3");
+    run_uninterrupted_and_resumed(true, &["resolution.global_every=3"]);
 }
 
 #[test]
-fn lagged_global_part_error_grows_with_the_lag() {
-    // Drift modulated at omega = 1.3 as the "global" part, frozen over `global_every` steps.
-    // A frozen value is a first-order (in the lag window k h) approximation, so the centroid
-    // error grows roughly like (k - 1): lags 2 and 4 differ by a factor ~3 (accept 1.5..6;
-    // measured as the RMS error over the rows up to a common time),
-    // lag 1 is exact up to the step tolerance, and global solves drop by ~k.
+fn resume_is_bit_exact_with_an_extrapolated_global_part() {
+    run_uninterrupted_and_resumed(
+        true,
+        &["resolution.global_every=3", "resolution.global_lag=linear"],
+    );
+}
+
+/// RMS centroid error against the closed form, and global solves per velocity evaluation, of
+/// the lagged mock (relaxation `rate`) for each `(global_every, global_lag)`, over the rows up
+/// to the time every run reaches (the error oscillates with the drift's modulation: a single
+/// time would compare different phases).
+fn lag_errors(rate: f64, variants: &[(&str, &str)]) -> Vec<(f64, f64)> {
     let base = [
         "output.dt=0.25",
         "output.vtk_every=0",
@@ -206,13 +219,19 @@ fn lagged_global_part_error_grows_with_the_lag() {
         "protocol.x_end=-4",
     ];
     let mut res = Vec::new();
-    for ge in ["1", "2", "4"] {
+    for (ge, lag) in variants {
         let mut sets: Vec<&str> = base.to_vec();
         let g = format!("resolution.global_every={ge}");
+        let l = format!("resolution.global_lag={lag}");
         sets.push(&g);
+        sets.push(&l);
         let s = scene("S4", &sets);
-        let d = tmpdir(&format!("lag{ge}"));
-        let rep = run_scene(&s, relax(&s, true), &opts(&d, None)).unwrap();
+        let d = tmpdir(&format!("lag{rate}{ge}{lag}"));
+        let mut m = RadialRelaxation::new(rate, 1.1, [s.capsule.x, 0.0, 0.0], [1.0, 0.0, 0.0]);
+        m.drift_omega = 1.3;
+        m.lagged_drift = true;
+        m.lag_linear = *lag == "linear";
+        let rep = run_scene(&s, Box::new(m), &opts(&d, None)).unwrap();
         let ck = read_checkpoint(&d).unwrap();
         // Centroid error at the row times (rows by x_c after the release lie inside steps, at
         // times set by the trajectory itself, so the runs are compared in the time domain).
@@ -226,8 +245,6 @@ fn lagged_global_part_error_grows_with_the_lag() {
         res.push((errs, c.global_solves as f64 / c.solver_calls as f64));
         let _ = std::fs::remove_dir_all(&d);
     }
-    // RMS error over the rows up to the time all three runs reach (the error oscillates with
-    // the modulation: a single time would compare different phases).
     let t_common = res
         .iter()
         .map(|r| r.0.last().unwrap().0)
@@ -236,13 +253,54 @@ fn lagged_global_part_error_grows_with_the_lag() {
         let w: Vec<f64> = e.iter().filter(|p| p.0 <= t_common).map(|p| p.1).collect();
         (w.iter().map(|v| v * v).sum::<f64>() / w.len() as f64).sqrt()
     };
-    let (e1, e2, e4) = (rms(&res[0].0), rms(&res[1].0), rms(&res[2].0));
+    res.iter().map(|(e, r)| (rms(e), *r)).collect()
+}
+
+#[test]
+fn lagged_global_part_error_grows_with_the_lag() {
+    // Drift modulated at omega = 1.3 as the "global" part, frozen over `global_every` steps.
+    // A frozen value is a first-order (in the lag window k h) approximation, so the centroid
+    // error grows roughly like (k - 1): lags 2 and 4 differ by a factor ~3 (accept 1.5..6;
+    // measured as the RMS error over the rows up to a common time),
+    // lag 1 is exact up to the step tolerance, and global solves drop by ~k.
+    let r = lag_errors(2.0, &[("1", "hold"), ("2", "hold"), ("4", "hold")]);
+    let (e1, e2, e4) = (r[0].0, r[1].0, r[2].0);
     // Draft tolerance 1e-3 per step on positions: lag 1 within 1e-2 over 4 radii of travel.
     // Measured about 1.2e-5, 5e-2, 1e-1 (RMS over every fifth row).
     assert!(e1 < 1e-2, "{e1}");
     assert!(e2 > e1 && e4 / e2 > 1.5 && e4 / e2 < 6.0, "{e1} {e2} {e4}");
     // Lagging cuts the global solves per velocity evaluation: 1 at lag 1, ~1/(3k) after.
-    assert!(res[0].1 > 0.99 && res[2].1 < 0.2, "{:?}", res);
+    assert!(r[0].1 > 0.99 && r[2].1 < 0.2, "{r:?}");
+}
+
+#[test]
+fn extrapolated_global_part_is_second_order_in_the_lag() {
+    // The same drift, with a stiffer relaxation (rate 100) so that the steps, and the lag
+    // window k h, are short against the modulation's period: the hold's error is first order
+    // in the window (doubling k doubles it), the linear extrapolation's second order (doubling
+    // k quadruples it) and much smaller. Measured (RMS centroid error): hold 9.0e-3 (k = 2),
+    // 1.77e-2 (k = 4); linear 9.0e-4, 3.5e-3. With long windows (rate 2, omega k h ~ 2) the
+    // extrapolation is worse than the hold (5.5e-2 against 4.7e-2 at k = 2: the extrapolated
+    // sine overshoots), which is why it is not the default without a measurement.
+    let r = lag_errors(
+        100.0,
+        &[
+            ("2", "hold"),
+            ("4", "hold"),
+            ("2", "linear"),
+            ("4", "linear"),
+        ],
+    );
+    let (h2, h4, l2, l4) = (r[0].0, r[1].0, r[2].0, r[3].0);
+    assert!(l2 < h2 / 5.0 && l4 < h4 / 2.5, "{r:?}");
+    assert!(
+        h4 / h2 > 1.5 && h4 / h2 < 2.5,
+        "hold not first order: {r:?}"
+    );
+    assert!(
+        l4 / l2 > 3.0 && l4 / l2 < 5.0,
+        "linear not second order: {r:?}"
+    );
 }
 
 fn exact_relax(s: &Scene) -> RadialRelaxation {

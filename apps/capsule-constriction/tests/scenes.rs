@@ -359,6 +359,7 @@ const SCENE_KEYS: [&str; 58] = [
     "resolution.dt_max",
     "resolution.dt_min",
     "resolution.global_every",
+    "resolution.global_lag",
     "resolution.global_nx",
     "resolution.global_ny",
     "resolution.global_nz",

@@ -93,6 +93,8 @@ pub struct ResolutionFile {
     pub dt_max: Option<f64>,
     /// Recompute the global velocity every this many steps.
     pub global_every: Option<u32>,
+    /// Between refreshes: `hold` the last global part or extrapolate it (`linear`).
+    pub global_lag: Option<super::GlobalLagKind>,
     /// Skip the wall correction while the capsule is farther than this from every wall.
     pub wall_skip_distance: Option<f64>,
     /// Unbounded scenes: use the GGEM split instead of the plain free-space Stokeslet.

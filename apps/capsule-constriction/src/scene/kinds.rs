@@ -85,6 +85,18 @@ pub enum IntegratorKind {
     Imex,
 }
 
+/// How the global part is carried between its refreshes (`resolution.global_lag`, with
+/// `resolution.global_every > 1`; docs/method.md, Time stepping).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum GlobalLagKind {
+    /// The last solve's velocity at each surface point, held constant.
+    #[default]
+    Hold,
+    /// Extrapolated linearly in time from the last two solves, point by point.
+    Linear,
+}
+
 /// The allowed spellings of an enumerated key, or `None` for a free-form one.
 pub(super) fn enum_choices(key: &str) -> Option<Vec<&'static str>> {
     Some(match key {
@@ -102,6 +114,7 @@ pub(super) fn enum_choices(key: &str) -> Option<Vec<&'static str>> {
         "membrane.law" => vec!["neo-hookean", "skalak"],
         "membrane.bending" => vec!["linear-isotropic", "helfrich"],
         "resolution.integrator" => vec!["explicit", "imex"],
+        "resolution.global_lag" => vec!["hold", "linear"],
         "base" => super::presets::SCENE_PRESETS.to_vec(),
         _ => return None,
     })

@@ -36,7 +36,9 @@ mod validate;
 mod walls;
 
 pub use file::{CapsuleFile, ProtocolFile, ResolutionFile, SceneFile};
-pub use kinds::{BendingLawKind, FlowKind, GeometryKind, IntegratorKind, LawKind, SpanwiseKind};
+pub use kinds::{
+    BendingLawKind, FlowKind, GeometryKind, GlobalLagKind, IntegratorKind, LawKind, SpanwiseKind,
+};
 pub use load::{SceneSource, load_scene, scene_to_toml};
 pub(crate) use overrides::flatten;
 pub use overrides::{closest_key, parse_override, scene_keys};

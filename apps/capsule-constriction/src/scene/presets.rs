@@ -66,6 +66,7 @@ impl Fidelity {
             dt_min: 1e-8,
             dt_max: 0.25,
             global_every: 1,
+            global_lag: super::GlobalLagKind::Hold,
             wall_skip_distance: 2.0,
             unbounded_split: false,
             integrator: super::IntegratorKind::Explicit,

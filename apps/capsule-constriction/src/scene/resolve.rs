@@ -65,6 +65,7 @@ fn resolve_resolution(
         dt_min: r.dt_min.unwrap_or(f.dt_min),
         dt_max: r.dt_max.unwrap_or(f.dt_max),
         global_every: r.global_every.unwrap_or(f.global_every),
+        global_lag: r.global_lag.unwrap_or(f.global_lag),
         wall_skip_distance: r.wall_skip_distance.unwrap_or(f.wall_skip_distance),
         unbounded_split: r.unbounded_split.unwrap_or(f.unbounded_split),
         integrator: r.integrator.unwrap_or(f.integrator),

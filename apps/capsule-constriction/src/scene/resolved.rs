@@ -88,6 +88,9 @@ pub struct ResolutionConfig {
     pub dt_max: f64,
     /// Recompute the long-range (global) velocity every this many steps (1 = every stage).
     pub global_every: u32,
+    /// Between refreshes the global part is held, or extrapolated linearly in time from the
+    /// last two solves.
+    pub global_lag: super::GlobalLagKind,
     /// Skip the wall correction while the capsule is farther than this from every wall.
     pub wall_skip_distance: f64,
     /// Unbounded scenes: use the GGEM split (local + free-space smooth part, which
