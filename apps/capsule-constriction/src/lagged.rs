@@ -13,6 +13,38 @@ use ggem_stokes::{GlobalSolver, SplitInfo, SplitPlan, SplitSurface};
 use crate::error::DriverError;
 use crate::scene::GlobalLagKind;
 
+/// When the global part is solved (`resolution.global_every = k`, `resolution.global_lag`):
+/// at every stage (`k = 1` with `hold`: no lag), or only at the first stage of every `k`-th
+/// step (any `k > 1`; and `k = 1` with `linear`: once per step, extrapolated through the
+/// step's other stages).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct RefreshRule {
+    every: u64,
+    every_stage: bool,
+}
+
+impl RefreshRule {
+    /// The rule of a scene's `global_every` and `global_lag`.
+    pub fn new(every: u32, lag: GlobalLagKind) -> Self {
+        RefreshRule {
+            every: u64::from(every.max(1)),
+            every_stage: every <= 1 && lag == GlobalLagKind::Hold,
+        }
+    }
+
+    /// Whether the step after `accepted` accepted steps recomputes its first stage with a
+    /// fresh global solve (instead of reusing the last step's final stage).
+    pub fn at_step(&self, accepted: u64) -> bool {
+        !self.every_stage && accepted.is_multiple_of(self.every)
+    }
+
+    /// Whether an evaluation solves: every one under "every stage", else the first stage of a
+    /// step that [`RefreshRule::at_step`] refreshes (`first`).
+    pub fn at_eval(&self, first: bool) -> bool {
+        self.every_stage || first
+    }
+}
+
 /// Linear extrapolation in time through `(t0, v0)` and `(t1, v1)`, evaluated at `t`, into
 /// `out` (element by element; `v1` held when `t1 <= t0`).
 pub fn extrapolate_linear(
@@ -159,6 +191,17 @@ pub fn restore_smooth<G: GlobalSolver>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn refresh_rule_lags_across_stages_except_at_one_with_hold() {
+        let exact = RefreshRule::new(1, GlobalLagKind::Hold);
+        assert!(!exact.at_step(0) && exact.at_eval(false));
+        let per_step = RefreshRule::new(1, GlobalLagKind::Linear);
+        assert!(per_step.at_step(0) && per_step.at_step(7) && !per_step.at_eval(false));
+        let three = RefreshRule::new(3, GlobalLagKind::Hold);
+        assert!(three.at_step(6) && !three.at_step(7) && !three.at_eval(false));
+        assert!(three.at_eval(true));
+    }
 
     #[test]
     fn linear_extrapolation_is_exact_on_lines_and_holds_on_a_single_time() {

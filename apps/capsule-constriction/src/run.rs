@@ -279,7 +279,7 @@ fn drive(
         dt_max: r.dt_max,
         norm_scale: model.error_scale(),
     };
-    let global_every = u64::from(r.global_every);
+    let refresh_rule = crate::lagged::RefreshRule::new(r.global_every, r.global_lag);
     let mut stepper = crate::imex::Integrator::for_scene(&scene, cfg, ns)?;
     log.line(&stepper.describe());
     let mut hold_frame = crate::hold::HoldFrame::new(shape.n_lat - 1)?;
@@ -354,10 +354,10 @@ fn drive(
                 t_row
             };
             let hold = ck.phase == Phase::Hold;
-            let refresh_k1 = global_every > 1 && ck.stepper.accepted.is_multiple_of(global_every);
+            let refresh_k1 = refresh_rule.at_step(ck.stepper.accepted);
             let mut rhs =
                 |t: f64, s: &[f64], out: &mut [f64], first: bool| -> Result<(), DriverError> {
-                    let refresh = global_every == 1 || first;
+                    let refresh = refresh_rule.at_eval(first);
                     model.to_grid(s, &mut xbuf)?;
                     model.velocity(t, &xbuf, &mut ubuf, refresh)?;
                     if hold {
@@ -1052,7 +1052,7 @@ pub struct StepHarness {
     state: Vec<f64>,
     xbuf: Vec<f64>,
     ubuf: Vec<f64>,
-    refresh_every: u64,
+    refresh: crate::lagged::RefreshRule,
 }
 
 impl StepHarness {
@@ -1077,7 +1077,10 @@ impl StepHarness {
             state,
             xbuf: vec![0.0; x.len()],
             ubuf: vec![0.0; x.len()],
-            refresh_every: u64::from(scene.resolution.global_every),
+            refresh: crate::lagged::RefreshRule::new(
+                scene.resolution.global_every,
+                scene.resolution.global_lag,
+            ),
             model,
         })
     }
@@ -1085,13 +1088,13 @@ impl StepHarness {
     /// One step of size `h` (three velocity evaluations with first-same-as-last reuse).
     /// Returns the largest absolute state entry (growing without bound = unstable).
     pub fn step(&mut self) -> Result<f64, DriverError> {
-        let ge = self.refresh_every;
-        let refresh_k1 = ge > 1 && self.st.accepted.is_multiple_of(ge);
+        let rule = self.refresh;
+        let refresh_k1 = rule.at_step(self.st.accepted);
         let (model, xbuf, ubuf) = (&mut self.model, &mut self.xbuf, &mut self.ubuf);
         let mut rhs =
             |t: f64, s: &[f64], out: &mut [f64], first: bool| -> Result<(), DriverError> {
                 model.to_grid(s, xbuf)?;
-                model.velocity(t, xbuf, ubuf, ge == 1 || first)?;
+                model.velocity(t, xbuf, ubuf, rule.at_eval(first))?;
                 model.to_state(ubuf, out)
             };
         let t_limit = self.st.t + 1e300;

@@ -282,6 +282,9 @@ fn extrapolated_global_part_is_second_order_in_the_lag() {
     // 1.77e-2 (k = 4); linear 9.0e-4, 3.5e-3. With long windows (rate 2, omega k h ~ 2) the
     // extrapolation is worse than the hold (5.5e-2 against 4.7e-2 at k = 2: the extrapolated
     // sine overshoots), which is why it is not the default without a measurement.
+    // `global_every = 1` with `linear` solves once per step (at its first stage) and
+    // extrapolates through the other stages: the smallest window, about a quarter of the
+    // solves of the unlagged run (1 of 4 evaluations, the first stage no longer reused).
     let r = lag_errors(
         100.0,
         &[
@@ -289,9 +292,12 @@ fn extrapolated_global_part_is_second_order_in_the_lag() {
             ("4", "hold"),
             ("2", "linear"),
             ("4", "linear"),
+            ("1", "linear"),
         ],
     );
-    let (h2, h4, l2, l4) = (r[0].0, r[1].0, r[2].0, r[3].0);
+    let (h2, h4, l2, l4, l1) = (r[0].0, r[1].0, r[2].0, r[3].0, r[4].0);
+    eprintln!("rate 100: hold {h2:.3e} {h4:.3e}, linear {l1:.3e} {l2:.3e} {l4:.3e}; {r:?}");
+    assert!(l1 < l2 / 2.0 && r[4].1 > 0.2 && r[4].1 < 0.3, "{r:?}");
     assert!(l2 < h2 / 5.0 && l4 < h4 / 2.5, "{r:?}");
     assert!(
         h4 / h2 > 1.5 && h4 / h2 < 2.5,

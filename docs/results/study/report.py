@@ -172,16 +172,19 @@ def lagged(base, dirs):
             if g == "S4":
                 ref[scene_value(d, "flow", "ca")] = d
     keys = ["V(0)", "eps(0)", "P(0)", "A1", "A2", "ret"]
-    print("| Ca | global_every | V_cap(0) | eps(0) | P(0) | A/A_0 peak 1 | A/A_0 peak 2 | retention "
-          "| largest relative difference | steps | CPU [s] |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    print("| Ca | global_every | global_lag | V_cap(0) | eps(0) | P(0) | A/A_0 peak 1 | A/A_0 peak 2 "
+          "| retention | largest relative difference | steps | CPU [s] |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     runs = []
     for ca, d in ref.items():
-        runs.append((ca, 1, d))
+        runs.append((ca, 1, "hold", d))
     for d in run_dirs(dirs):
-        runs.append((scene_value(d, "flow", "ca"), int(scene_value(d, "resolution", "global_every")), d))
-    runs.sort()
-    for ca, every, d in runs:
+        # Runs from before `resolution.global_lag` existed held the global part.
+        lag = scene_value(d, "resolution", "global_lag") or "hold"
+        runs.append((scene_value(d, "flow", "ca"), int(scene_value(d, "resolution", "global_every")),
+                     lag, d))
+    runs.sort(key=lambda r: (r[0], r[1], r[2]))
+    for ca, every, lag, d in runs:
         h = headline(d)
         _, cpu = cpu_seconds(d)
         diff = ""
@@ -189,7 +192,7 @@ def lagged(base, dirs):
             r = headline(ref[ca])
             worst = max(abs(h[k] / r[k] - 1.0) for k in keys if h[k] and r[k])
             diff = fmt(worst, 2)
-        print(f"| {fmt(ca)} | {every} | " + " | ".join(fmt(h[k], 5) for k in keys)
+        print(f"| {fmt(ca)} | {every} | {lag} | " + " | ".join(fmt(h[k], 5) for k in keys)
               + f" | {diff} | {h['steps']} | {fmt(cpu, 3)} |")
 
 
