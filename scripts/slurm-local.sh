@@ -6,7 +6,9 @@
 # proctrack/linuxproc, task/none, no accounting), starts munged, slurmctld and slurmd, runs a
 # three-point unbounded-shear sweep (p = 4, t_end = 0.5: well under a second per point) with
 # `sweep --emit slurm` and `sbatch --wait`, merges it with `collect` and checks that the CSV has
-# one finished row per point. Stops the daemons it started unless KEEP_SLURM=1.
+# one finished row per point; then a 2 x 2 lookup table (duct holds at p = 4) the same way with
+# `lut --emit slurm`, `sbatch --wait` and `lut --table-only`, checking the table and its dclab
+# export. Stops the daemons it started unless KEEP_SLURM=1.
 #
 # Needs root (package install, daemons). Usage:
 #   scripts/slurm-local.sh                 # builds the driver with `cargo build --profile ci`
@@ -172,3 +174,41 @@ done_rows=$(awk -F, 'NR > 1 && $3 == "done"' "$OUT/summaries.csv" | wc -l)
 [ "$done_rows" = 3 ] || die "expected 3 rows with status done, got $done_rows"
 grep -c '"status": "done"' "$OUT/sweep.json" | grep -qx 3 || die "sweep.json does not record 3 done points"
 say "OK: 3 points ran as Slurm array tasks; summaries.csv has 3 finished rows ($OUT)"
+
+# ---- a tiny lookup table through sbatch (docs/lut.md): 2 x 2 duct holds, p = 4, cut at t = 0.3
+LUT="$WORK/tiny-lut.toml"
+cat > "$LUT" <<'EOF'
+# Four duct steady states, p = 4, holds cut at t = 0.3: a few seconds each.
+name = "tiny-lut-slurm"
+scene = "duct"
+fidelity = "draft"
+
+[axes]
+a_over_w = [0.25, 0.3]
+ca = [0.1, 0.3]
+
+[set]
+resolution.sh_degree = 4
+protocol.hold_max_time = 0.3
+output.plots = false
+output.vtk_every = 0
+
+[dclab]
+channel_width_um = 20
+flow_rate_uls = 0.04
+viscosity_mpas = 15
+thickness_um = 1
+EOF
+LOUT="$WORK/lut"
+say "capsule-constriction lut $LUT --out $LOUT --emit slurm --cpus-per-task 1 --time 10"
+"$BIN" lut "$LUT" --out "$LOUT" --emit slurm --cpus-per-task 1 --time 10
+[ -s "$LOUT/runs/sweep.sbatch" ] || die "no job script at $LOUT/runs/sweep.sbatch"
+say "sbatch --wait $LOUT/runs/sweep.sbatch"
+sbatch --wait "$LOUT/runs/sweep.sbatch"
+say "capsule-constriction lut $LUT --out $LOUT --table-only"
+"$BIN" lut "$LUT" --out "$LOUT" --table-only
+rows=$(($(wc -l < "$LOUT/table.csv") - 1))
+[ "$rows" = 4 ] || die "expected 4 rows in table.csv, got $rows"
+[ -s "$LOUT/dclab_lut.txt" ] || die "no dclab export"
+grep -c '"status": "done"' "$LOUT/runs/sweep.json" | grep -qx 4 || die "the table's sweep.json does not record 4 done points"
+say "OK: the table's 4 runs ran as Slurm array tasks; table.csv has 4 rows, dclab_lut.txt written ($LOUT)"

@@ -32,6 +32,25 @@ impl RefreshRule {
         }
     }
 
+    /// One log line: when the global part is solved under this rule and `lag`.
+    pub fn describe(&self, lag: GlobalLagKind) -> String {
+        let (between, name) = match lag {
+            GlobalLagKind::Hold => ("held", "hold"),
+            GlobalLagKind::Linear => ("extrapolated linearly from the last two solves", "linear"),
+        };
+        match (self.every_stage, self.every) {
+            (true, _) => "global part: solved at every stage (no lag)".into(),
+            (false, 1) => format!(
+                "global part: solved at the first stage of every step, {between} through its \
+                 other stages (resolution.global_every = 1, global_lag = {name})"
+            ),
+            (false, k) => format!(
+                "global part: solved at the first stage of every {k}-th step, {between} in \
+                 between (resolution.global_every = {k}, global_lag = {name})"
+            ),
+        }
+    }
+
     /// Whether the step after `accepted` accepted steps recomputes its first stage with a
     /// fresh global solve (instead of reusing the last step's final stage).
     pub fn at_step(&self, accepted: u64) -> bool {

@@ -27,6 +27,43 @@ struct Cli {
 }
 
 /// The Slurm options of `sweep --emit slurm` and `lut --emit slurm`.
+/// `invert EVENTS --table DIR ...`: the options of one inversion (docs/lut.md).
+#[derive(clap::Args, Debug)]
+struct InvertArgs {
+    /// Events CSV with the columns `area_um` [um^2] and `deform`.
+    events: PathBuf,
+    /// Table directory (with table.csv and table.json).
+    #[arg(long)]
+    table: PathBuf,
+    /// Channel width [um].
+    #[arg(long, value_name = "UM")]
+    width: f64,
+    /// Flow rate [uL/s].
+    #[arg(long, value_name = "ULS")]
+    flow_rate: f64,
+    /// Viscosity of the medium [mPa s].
+    #[arg(long, value_name = "MPAS")]
+    viscosity: f64,
+    /// Standard deviation of the measured area [um^2].
+    #[arg(long, default_value_t = 0.0)]
+    noise_area: f64,
+    /// Standard deviation of the measured deformation.
+    #[arg(long, default_value_t = 0.0)]
+    noise_deform: f64,
+    /// Shell thickness [um]: adds `emodulus_kpa = 3 Gs / t`.
+    #[arg(long, value_name = "UM")]
+    thickness: Option<f64>,
+    /// Output CSV (default: EVENTS with `.gs.csv`).
+    #[arg(short = 'o', long)]
+    out: Option<PathBuf>,
+    /// Figure stem (default: the output without `.csv`, plus `_isoelastics`).
+    #[arg(long)]
+    figure: Option<PathBuf>,
+    /// Also write the figure as SVG.
+    #[arg(long)]
+    svg: bool,
+}
+
 #[derive(clap::Args, Debug)]
 struct SlurmArgs {
     /// Slurm: time limit of each task.
@@ -169,40 +206,7 @@ enum Command {
         quiet: bool,
     },
     /// Per measured event: shell shear modulus Gs and radius from a table (docs/lut.md).
-    Invert {
-        /// Events CSV with the columns `area_um` [um^2] and `deform`.
-        events: PathBuf,
-        /// Table directory (with table.csv and table.json).
-        #[arg(long)]
-        table: PathBuf,
-        /// Channel width [um].
-        #[arg(long, value_name = "UM")]
-        width: f64,
-        /// Flow rate [uL/s].
-        #[arg(long, value_name = "ULS")]
-        flow_rate: f64,
-        /// Viscosity of the medium [mPa s].
-        #[arg(long, value_name = "MPAS")]
-        viscosity: f64,
-        /// Standard deviation of the measured area [um^2].
-        #[arg(long, default_value_t = 0.0)]
-        noise_area: f64,
-        /// Standard deviation of the measured deformation.
-        #[arg(long, default_value_t = 0.0)]
-        noise_deform: f64,
-        /// Shell thickness [um]: adds `emodulus_kpa = 3 Gs / t`.
-        #[arg(long, value_name = "UM")]
-        thickness: Option<f64>,
-        /// Output CSV (default: EVENTS with `.gs.csv`).
-        #[arg(short = 'o', long)]
-        out: Option<PathBuf>,
-        /// Figure stem (default: the output without `.csv`, plus `_isoelastics`).
-        #[arg(long)]
-        figure: Option<PathBuf>,
-        /// Also write the figure as SVG.
-        #[arg(long)]
-        svg: bool,
-    },
+    Invert(InvertArgs),
     /// Merge every run's summary.json under DIR into one CSV (docs/outputs.md).
     Collect {
         /// Sweep directory or any tree of run directories.
@@ -466,64 +470,7 @@ fn real_main() -> anyhow::Result<()> {
             slurm.into(),
             quiet,
         )?,
-        Command::Invert {
-            events,
-            table,
-            width,
-            flow_rate,
-            viscosity,
-            noise_area,
-            noise_deform,
-            thickness,
-            out,
-            figure,
-            svg,
-        } => {
-            use capsule_constriction::lut::{invert, table::Table, units::Physical};
-            let physical = Physical::new(width, flow_rate, viscosity)?;
-            for (k, v) in [
-                ("--noise-area", noise_area),
-                ("--noise-deform", noise_deform),
-            ] {
-                if !(v.is_finite() && v >= 0.0) {
-                    return Err(DriverError::invalid(k, v, "a finite number >= 0").into());
-                }
-            }
-            if let Some(t) = thickness.filter(|t| !(t.is_finite() && *t > 0.0)) {
-                return Err(DriverError::invalid("--thickness", t, "a finite number > 0").into());
-            }
-            // Everything is read and checked before anything is written.
-            let tab = Table::read(&table)?;
-            let evs = invert::read_events(&events)?;
-            let opts = invert::InvertOptions {
-                physical,
-                noise_area_um2: noise_area,
-                noise_deform,
-                thickness_um: thickness,
-            };
-            let res = invert::invert_events(&tab, &evs, &opts);
-            let out = out.unwrap_or_else(|| events.with_extension("gs.csv"));
-            capsule_constriction::output::write_atomic(&out, invert::results_csv(&res).as_bytes())?;
-            let stem = figure.unwrap_or_else(|| {
-                let mut s = out.with_extension("").into_os_string();
-                s.push("_isoelastics");
-                PathBuf::from(s)
-            });
-            let figs = invert::isoelastics_figure(&tab, &physical, &res, &stem, svg)?;
-            let inside = res
-                .iter()
-                .filter(|r| r.flag == invert::Flag::Inside)
-                .count();
-            println!(
-                "{} events: {inside} inside the table, {} outside (flagged, no values): {}",
-                res.len(),
-                res.len() - inside,
-                out.display()
-            );
-            for f in figs {
-                println!("figure: {}", f.display());
-            }
-        }
+        Command::Invert(a) => invert_command(a)?,
         Command::Collect { dir, out } => {
             let table = collect(&dir)?;
             let text = table.to_csv();
@@ -621,6 +568,69 @@ fn lut_command(
     for f in files {
         println!("wrote {}", f.display());
     }
+    Ok(())
+}
+
+/// `invert`: per-event moduli from a table, their CSV and the isoelastics figure.
+fn invert_command(a: InvertArgs) -> anyhow::Result<()> {
+    let InvertArgs {
+        events,
+        table,
+        width,
+        flow_rate,
+        viscosity,
+        noise_area,
+        noise_deform,
+        thickness,
+        out,
+        figure,
+        svg,
+    } = a;
+    use capsule_constriction::lut::{invert, table::Table, units::Physical};
+    let physical = Physical::new(width, flow_rate, viscosity)?;
+    for (k, v) in [
+        ("--noise-area", noise_area),
+        ("--noise-deform", noise_deform),
+    ] {
+        if !(v.is_finite() && v >= 0.0) {
+            return Err(DriverError::invalid(k, v, "a finite number >= 0").into());
+        }
+    }
+    if let Some(t) = thickness.filter(|t| !(t.is_finite() && *t > 0.0)) {
+        return Err(DriverError::invalid("--thickness", t, "a finite number > 0").into());
+    }
+    // Everything is read and checked before anything is written.
+    let tab = Table::read(&table)?;
+    let evs = invert::read_events(&events)?;
+    let opts = invert::InvertOptions {
+        physical,
+        noise_area_um2: noise_area,
+        noise_deform,
+        thickness_um: thickness,
+    };
+    let res = invert::invert_events(&tab, &evs, &opts);
+    let out = out.unwrap_or_else(|| events.with_extension("gs.csv"));
+    capsule_constriction::output::write_atomic(&out, invert::results_csv(&res).as_bytes())?;
+    let stem = figure.unwrap_or_else(|| {
+        let mut s = out.with_extension("").into_os_string();
+        s.push("_isoelastics");
+        PathBuf::from(s)
+    });
+    let figs = invert::isoelastics_figure(&tab, &physical, &res, &stem, svg)?;
+    let inside = res
+        .iter()
+        .filter(|r| r.flag == invert::Flag::Inside)
+        .count();
+    println!(
+        "{} events: {inside} inside the table, {} outside (flagged, no values): {}",
+        res.len(),
+        res.len() - inside,
+        out.display()
+    );
+    for f in figs {
+        println!("figure: {}", f.display());
+    }
+
     Ok(())
 }
 

@@ -282,6 +282,9 @@ fn drive(
     let refresh_rule = crate::lagged::RefreshRule::new(r.global_every, r.global_lag);
     let mut stepper = crate::imex::Integrator::for_scene(&scene, cfg, ns)?;
     log.line(&stepper.describe());
+    if model.has_global_part() {
+        log.line(&refresh_rule.describe(r.global_lag));
+    }
     let mut hold_frame = crate::hold::HoldFrame::new(shape.n_lat - 1)?;
     let mut xbuf = vec![0.0; n];
     let shear = scene.flow.kind == FlowKind::Shear;

@@ -195,7 +195,10 @@ fn resume_reproduces_an_uninterrupted_run_bit_for_bit() {
 
 #[test]
 fn resume_is_bit_exact_with_a_lagged_global_part() {
-    run_uninterrupted_and_resumed(true, &["resolution.global_every=3"]);
+    run_uninterrupted_and_resumed(
+        true,
+        &["resolution.global_every=3", "resolution.global_lag=hold"],
+    );
 }
 
 #[test]

@@ -308,7 +308,7 @@ fn bending_law_key_defaults_to_linear_isotropic_and_rejects_unknown_laws() {
 
 /// Every key of the schema, written out: the resolved scene must state
 /// each one explicitly, whatever the preset and the fidelity.
-const SCENE_KEYS: [&str; 58] = [
+const SCENE_KEYS: [&str; 59] = [
     "base",
     "capsule.radius",
     "capsule.x",

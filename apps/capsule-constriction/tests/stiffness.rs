@@ -91,6 +91,7 @@ fn lagged_global_part_accuracy_and_cost() {
             "resolution.unbounded_split=true".into(),
             "resolution.alpha=1.0".into(),
             format!("resolution.global_every={k}"),
+            "resolution.global_lag=hold".into(),
             "output.vtk_every=0".into(),
             "output.plots=false".into(),
         ];

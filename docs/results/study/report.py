@@ -167,14 +167,15 @@ def lagged(base, dirs):
     """Runs of the lagged sweep against the passages at the same Ca with global_every = 1."""
     ref = {}
     for d in run_dirs([base]):
-        if scene_value(d, "resolution", "global_every") in (1, 1.0):
+        lag = scene_value(d, "resolution", "global_lag") or "hold"
+        if scene_value(d, "resolution", "global_every") in (1, 1.0) and lag == "hold":
             g = summary(d)["scene"]
             if g == "S4":
                 ref[scene_value(d, "flow", "ca")] = d
     keys = ["V(0)", "eps(0)", "P(0)", "A1", "A2", "ret"]
     print("| Ca | global_every | global_lag | V_cap(0) | eps(0) | P(0) | A/A_0 peak 1 | A/A_0 peak 2 "
-          "| retention | largest relative difference | steps | CPU [s] |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+          "| retention | largest relative difference | steps | global solves | CPU [s] |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     runs = []
     for ca, d in ref.items():
         runs.append((ca, 1, "hold", d))
@@ -188,12 +189,12 @@ def lagged(base, dirs):
         h = headline(d)
         _, cpu = cpu_seconds(d)
         diff = ""
-        if ca in ref and every != 1:
+        if ca in ref and (every, lag) != (1, "hold"):
             r = headline(ref[ca])
             worst = max(abs(h[k] / r[k] - 1.0) for k in keys if h[k] and r[k])
             diff = fmt(worst, 2)
         print(f"| {fmt(ca)} | {every} | {lag} | " + " | ".join(fmt(h[k], 5) for k in keys)
-              + f" | {diff} | {h['steps']} | {fmt(cpu, 3)} |")
+              + f" | {diff} | {h['steps']} | {summary(d)['cost']['global_solves']} | {fmt(cpu, 3)} |")
 
 
 def main():

@@ -66,7 +66,14 @@ impl Fidelity {
             dt_min: 1e-8,
             dt_max: 0.25,
             global_every: 1,
-            global_lag: super::GlobalLagKind::Hold,
+            // Draft solves the global part once per step and extrapolates it through the
+            // step's stages: 3.3x less CPU on the S4 passages, observables moved by <= 0.26 %
+            // (docs/performance.md, "The lagged global part"). Not measured at the others.
+            global_lag: if self == Fidelity::Draft {
+                super::GlobalLagKind::Linear
+            } else {
+                super::GlobalLagKind::Hold
+            },
             wall_skip_distance: 2.0,
             unbounded_split: false,
             integrator: super::IntegratorKind::Explicit,

@@ -1,0 +1,77 @@
+#!/usr/bin/env python3
+"""Interpolation error of a lookup table against direct runs at off-grid points.
+
+    python3 docs/results/lut/check.py CHECK_DIR TABLE_DIR [BINARY]
+
+CHECK_DIR is a table built by `capsule-constriction lut` at off-grid points (for example
+scenes/lut-rtdc-20um-check.toml: the cell centres of scenes/lut-rtdc-20um-small.toml), TABLE_DIR
+the table under test. Each check run's steady observables (projected area and deformation, in
+the physical units of TABLE_DIR's dclab block) are inverted through TABLE_DIR with
+`capsule-constriction invert` (no measurement noise); the inverted Ca and a/W are compared with
+the run's own. At a fixed channel, flow rate and viscosity Gs = eta U / Ca, so the relative
+error of Gs is Ca_true / Ca_inverted - 1. Prints a Markdown table and a summary.
+"""
+import csv
+import json
+import os
+import subprocess
+import sys
+import tempfile
+
+
+def rows(path):
+    with open(path) as f:
+        return list(csv.DictReader(f))
+
+
+def main():
+    if len(sys.argv) < 3:
+        print(__doc__)
+        sys.exit(2)
+    check, table = sys.argv[1], sys.argv[2]
+    binary = sys.argv[3] if len(sys.argv) > 3 else "capsule-constriction"
+    meta = json.load(open(os.path.join(table, "table.json")))
+    d = meta.get("dclab") or {}
+    width = d.get("channel_width_um", 20.0)
+    flow = d.get("flow_rate_uls", 0.04)
+    visc = d.get("viscosity_mpas", 15.0)
+    pts = rows(os.path.join(check, "table.csv"))
+    with tempfile.TemporaryDirectory() as tmp:
+        ev = os.path.join(tmp, "events.csv")
+        with open(ev, "w") as f:
+            f.write("area_um,deform\n")
+            for p in pts:
+                f.write(f"{float(p['area_over_w2']) * width * width!r},{float(p['deform'])!r}\n")
+        out = os.path.join(tmp, "events.gs.csv")
+        subprocess.run([binary, "invert", ev, "--table", table, "--width", str(width),
+                        "--flow-rate", str(flow), "--viscosity", str(visc), "-o", out],
+                       check=True, stdout=subprocess.DEVNULL)
+        res = rows(out)
+    print("| a/W | Ca | deform | area [um^2] | a/W inverted | Ca inverted | error Gs | error a | "
+          "stated interpolation uncertainty of Gs | error within it |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    errs = []
+    for p, r in zip(pts, res):
+        aw, ca = float(p["a_over_w"]), float(p["ca"])
+        area = float(p["area_over_w2"]) * width * width
+        if r["inside"] != "true":
+            print(f"| {aw:.4g} | {ca:.4g} | {float(p['deform']):.4g} | {area:.4g} | outside | | | | | |")
+            continue
+        aw_i, ca_i = float(r["a_over_w"]), float(r["ca"])
+        e_gs = ca / ca_i - 1.0
+        e_a = aw_i / aw - 1.0
+        u = float(r["gs_rel_interp"]) if r["gs_rel_interp"] else float("nan")
+        errs.append((abs(e_gs), abs(e_a), abs(e_gs) <= u))
+        print(f"| {aw:.4g} | {ca:.4g} | {float(p['deform']):.4g} | {area:.4g} | {aw_i:.4g} | "
+              f"{ca_i:.4g} | {e_gs:+.2%} | {e_a:+.2%} | {u:.2%} | {'yes' if abs(e_gs) <= u else 'no'} |")
+    if errs:
+        g = sorted(e[0] for e in errs)
+        a = sorted(e[1] for e in errs)
+        print()
+        print(f"{len(errs)} of {len(pts)} points inside; |error Gs|: median {g[len(g) // 2]:.2%}, "
+              f"largest {g[-1]:.2%}; |error a|: median {a[len(a) // 2]:.2%}, largest {a[-1]:.2%}; "
+              f"error within the stated uncertainty at {sum(e[2] for e in errs)} of {len(errs)}")
+
+
+if __name__ == "__main__":
+    main()
