@@ -128,16 +128,17 @@ impl GlobalLag {
             plan.set_smooth_velocity(&self.buf)?;
         }
         let info = plan.velocity_into(surface, refresh, out)?;
-        if linear && info.global_solved {
-            if let Some(v) = plan.smooth_velocity() {
-                match self.history.last_mut() {
-                    Some((tl, vl)) if *tl == t => vl.copy_from_slice(v),
-                    _ => {
-                        if self.history.len() == 2 {
-                            self.history.remove(0);
-                        }
-                        self.history.push((t, v.to_vec()));
+        if linear
+            && info.global_solved
+            && let Some(v) = plan.smooth_velocity()
+        {
+            match self.history.last_mut() {
+                Some((tl, vl)) if *tl == t => vl.copy_from_slice(v),
+                _ => {
+                    if self.history.len() == 2 {
+                        self.history.remove(0);
                     }
+                    self.history.push((t, v.to_vec()));
                 }
             }
         }
