@@ -54,13 +54,13 @@ def main():
     for p, r in zip(pts, res):
         aw, ca = float(p["a_over_w"]), float(p["ca"])
         area = float(p["area_over_w2"]) * width * width
-        if r["inside"] != "true":
+        if r["in_table"] != "true":
             print(f"| {aw:.4g} | {ca:.4g} | {float(p['deform']):.4g} | {area:.4g} | outside | | | | | |")
             continue
         aw_i, ca_i = float(r["a_over_w"]), float(r["ca"])
         e_gs = ca / ca_i - 1.0
         e_a = aw_i / aw - 1.0
-        u = float(r["gs_rel_interp"]) if r["gs_rel_interp"] else float("nan")
+        u = float(r["gs_rel_interpolation"]) if r["gs_rel_interpolation"] else float("nan")
         errs.append((abs(e_gs), abs(e_a), abs(e_gs) <= u))
         print(f"| {aw:.4g} | {ca:.4g} | {float(p['deform']):.4g} | {area:.4g} | {aw_i:.4g} | "
               f"{ca_i:.4g} | {e_gs:+.2%} | {e_a:+.2%} | {u:.2%} | {'yes' if abs(e_gs) <= u else 'no'} |")
