@@ -783,3 +783,34 @@ fn dclab_register_lut_loads_the_export_and_agrees_with_our_inversion() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The table files in `scenes/` plan (every run resolved and validated, nothing written) with
+/// the grids docs/lut.md and docs/results/lut describe.
+#[test]
+fn the_table_files_in_scenes_plan() {
+    let scenes = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes");
+    let d = tmpdir("scene-tables");
+    for (file, n_aw, n_ca) in [
+        ("lut-rtdc-20um.toml", 10, 15),
+        ("lut-rtdc-20um-small.toml", 5, 4),
+        ("lut-rtdc-20um-check.toml", 4, 3),
+        ("lut-rtdc-20um-ca-line.toml", 2, 13),
+    ] {
+        let spec = LutSpec::read(&scenes.join(file)).unwrap_or_else(|e| panic!("{file}: {e}"));
+        assert_eq!((spec.a_over_w.len(), spec.ca.len()), (n_aw, n_ca), "{file}");
+        let out = d.join(file);
+        let p = build::plan(&spec, &out).unwrap_or_else(|e| panic!("{file}: {e}"));
+        assert_eq!(p.points.len(), n_aw * n_ca, "{file}");
+        assert!(!out.exists(), "planning writes nothing");
+    }
+    // The check runs sit at the centres of the small table's cells.
+    let small = LutSpec::read(&scenes.join("lut-rtdc-20um-small.toml")).unwrap();
+    let check = LutSpec::read(&scenes.join("lut-rtdc-20um-check.toml")).unwrap();
+    for (i, a) in check.a_over_w.iter().enumerate() {
+        assert!((a - 0.5 * (small.a_over_w[i] + small.a_over_w[i + 1])).abs() < 1e-12);
+    }
+    for (i, c) in check.ca.iter().enumerate() {
+        assert!((c - (small.ca[i] * small.ca[i + 1]).sqrt()).abs() < 1e-12 * c);
+    }
+    let _ = std::fs::remove_dir_all(&d);
+}

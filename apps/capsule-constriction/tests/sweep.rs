@@ -428,6 +428,18 @@ fn the_study_sweep_files_resolve() {
             "0000-flow.ca=0.3_resolution.global_every=2",
             "0003-flow.ca=0.6_resolution.global_every=4",
         ),
+        (
+            "study-lagged-linear.toml",
+            4,
+            "0000-flow.ca=0.3_resolution.global_every=2",
+            "0003-flow.ca=0.6_resolution.global_every=4",
+        ),
+        (
+            "study-lagged-step.toml",
+            3,
+            "0000-flow.ca=0.3",
+            "0002-flow.ca=0.05",
+        ),
     ] {
         let out = d.join(file);
         let p = plan(&scenes.join(file), &out).unwrap_or_else(|e| panic!("{file}: {e}"));
