@@ -11,7 +11,7 @@ use capsule_constriction::lut::invert::{
     Event, Flag, InvertOptions, invert_events, read_events, results_csv,
 };
 use capsule_constriction::lut::spec::{DclabExport, LutSpec};
-use capsule_constriction::lut::table::{Table, TableRow};
+use capsule_constriction::lut::table::{DeformScale, Table, TableRow};
 use capsule_constriction::lut::units::Physical;
 use std::path::{Path, PathBuf};
 
@@ -75,10 +75,11 @@ fn synthetic(s: &[f64], ca: &[f64], obs: impl Fn(f64, f64) -> (f64, f64)) -> Tab
 /// Polynomial of degree <= 3 in `s` and in `l = ln Ca` (so the bicubic interpolant is exact):
 /// `A/W^2 = pi s^2 (1.2 + 0.05 l)`, `D = 0.05 s (1 + 2 s) (l + 4)`.
 fn poly(s: f64, ca: f64) -> (f64, f64) {
+    // The inversion interpolates `ln(deform)` (positive tables): cubic in that.
     let l = ca.ln();
     (
         std::f64::consts::PI * s * s * (1.2 + 0.05 * l),
-        0.05 * s * (1.0 + 2.0 * s) * (l + 4.0),
+        0.05 * (s * (1.0 + 2.0 * s) * (l + 4.0)).exp(),
     )
 }
 
@@ -304,10 +305,12 @@ fn direct_interpolant_reproduces_the_nodes_and_the_inverse_lands_on_them() {
     for (k, row) in t.rows.iter().enumerate() {
         for order in [Order::Linear, Order::Cubic] {
             let e = it.evaluate(row.a_over_w, row.ca.ln(), order);
-            // Lagrange weights at a node are 1 and 0 up to round-off.
+            // Lagrange weights at a node are 1 and 0 up to round-off; the deformation is on
+            // the log scale (every node positive).
+            assert_eq!(t.deform_scale(), DeformScale::Log);
             assert!((e.value[0] - row.area_over_w2).abs() < 1e-15, "{k}");
-            assert!((e.value[1] - row.deform).abs() < 1e-15, "{k}");
-            match it.invert([row.area_over_w2, row.deform], order) {
+            assert!((e.value[1] - row.deform.ln()).abs() < 1e-14, "{k}");
+            match it.invert([row.area_over_w2, row.deform.ln()], order) {
                 Inversion::Inside { s, l, .. } => {
                     assert!((s - row.a_over_w).abs() < 1e-12 && (l - row.ca.ln()).abs() < 1e-10);
                 }

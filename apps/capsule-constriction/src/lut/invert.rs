@@ -2,8 +2,10 @@
 //! shear modulus `Gs` \[N/m\], with an uncertainty, from a table at the measurement's channel
 //! width, flow rate and viscosity (docs/lut.md, Inversion).
 //!
-//! The event's observables in table units, `(area_um / W^2, deform)`, are inverted on the
-//! bicubic interpolant of the table over `(a/W, ln Ca)` ([`super::interp`]); then
+//! The event's observables in table units, `(area_um / W^2, ln deform)`, are inverted on the
+//! bicubic interpolant of the table over `(a/W, ln Ca)` ([`super::interp`]; `deform` itself
+//! instead of its logarithm on a table with a deformation `<= 0`,
+//! [`Table::deform_scale`]); then
 //! `a = (a/W) W` and `Gs = eta U / Ca`, `U = Q / W^2` ([`super::units`]). Uncertainty, relative
 //! in `Gs` (equal to the absolute uncertainty of `ln Ca`, since `Gs` is proportional to `1/Ca`):
 //!
@@ -16,7 +18,8 @@
 //!   changes sign inside a cell), the cell's cannot;
 //! - noise: the standard deviations `sigma_A` \[um^2\] and `sigma_D` given by the user,
 //!   propagated through the inverse of the interpolant's Jacobian at the solution,
-//!   `sigma_l^2 = (J^-1_{l,A} sigma_A / W^2)^2 + (J^-1_{l,D} sigma_D)^2` (independent errors);
+//!   `sigma_l^2 = (J^-1_{l,A} sigma_A / W^2)^2 + (J^-1_{l,D} sigma_D / D)^2` (independent
+//!   errors; `sigma_D` without the `1/D` on the linear scale);
 //! - total: the root sum of squares of the two.
 //!
 //! The radius gets the same two parts in `a/W`, times `W`. An event whose solution lies
@@ -177,11 +180,12 @@ pub fn read_events(path: &Path) -> Result<Vec<Event>, DriverError> {
 /// Inverts every event on `table` (module doc).
 pub fn invert_events(table: &Table, events: &[Event], opts: &InvertOptions) -> Vec<EventResult> {
     let interp: Interpolant = table.interpolant();
+    let scale = table.deform_scale();
     let w = opts.physical.width_um;
     events
         .iter()
         .map(|ev| {
-            let target = [ev.area_um / (w * w), ev.deform];
+            let target = [ev.area_um / (w * w), scale.to_interp(ev.deform)];
             let mut r = EventResult {
                 event: *ev,
                 flag: Flag::Inside,
@@ -195,6 +199,11 @@ pub fn invert_events(table: &Table, events: &[Event], opts: &InvertOptions) -> V
                 a_uncertainty_um: f64::NAN,
                 emodulus_kpa: f64::NAN,
             };
+            if !target[1].is_finite() {
+                // A deformation <= 0 has no preimage on a table of positive deformations.
+                r.flag = Flag::NoPreimage;
+                return r;
+            }
             let (s, l, j) = match interp.invert(target, Order::Cubic) {
                 Inversion::Inside { s, l, jacobian } => (s, l, jacobian),
                 Inversion::Outside { .. } => {
@@ -216,7 +225,10 @@ pub fn invert_events(table: &Table, events: &[Event], opts: &InvertOptions) -> V
                 [j[1][1] / det, -j[0][1] / det],
                 [-j[1][0] / det, j[0][0] / det],
             ];
-            let (sa, sd) = (opts.noise_area_um2 / (w * w), opts.noise_deform);
+            let (sa, sd) = (
+                opts.noise_area_um2 / (w * w),
+                scale.sd_to_interp(ev.deform, opts.noise_deform),
+            );
             let ds_n = (inv[0][0] * sa).hypot(inv[0][1] * sd);
             let dl_n = (inv[1][0] * sa).hypot(inv[1][1] * sd);
             let z = |v: f64| if v.is_finite() { v } else { 0.0 };
@@ -322,6 +334,7 @@ pub fn isoelastics_figure(
     svg: bool,
 ) -> Result<Vec<PathBuf>, DriverError> {
     let interp = table.interpolant();
+    let scale = table.deform_scale();
     let w = physical.width_um;
     let mut panel = Panel::new(
         format!(
@@ -338,7 +351,7 @@ pub fn isoelastics_figure(
             .map(|i| {
                 let s = s0 + (s1 - s0) * i as f64 / 60.0;
                 let e = interp.evaluate(s, l, Order::Cubic);
-                (e.value[0] * w * w, e.value[1])
+                (e.value[0] * w * w, scale.from_interp(e.value[1]))
             })
             .collect();
         let gs = physical.shear_modulus_n_m(ca);

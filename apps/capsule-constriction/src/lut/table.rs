@@ -59,6 +59,42 @@ pub const COLUMNS: [(&str, &str); 13] = [
     ("dir", "the run directory, relative to the table's runs/"),
 ];
 
+/// The scale of the deformation in a table's interpolant ([`Table::deform_scale`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DeformScale {
+    /// `deform` itself.
+    Linear,
+    /// `ln(deform)`.
+    Log,
+}
+
+impl DeformScale {
+    /// A deformation on this scale (`NaN` for `deform <= 0` on the log scale).
+    pub fn to_interp(self, deform: f64) -> f64 {
+        match self {
+            DeformScale::Linear => deform,
+            DeformScale::Log if deform > 0.0 => deform.ln(),
+            DeformScale::Log => f64::NAN,
+        }
+    }
+
+    /// Back from this scale to the deformation.
+    pub fn from_interp(self, v: f64) -> f64 {
+        match self {
+            DeformScale::Linear => v,
+            DeformScale::Log => v.exp(),
+        }
+    }
+
+    /// A standard deviation `sd` of the deformation at `deform`, on this scale (first order).
+    pub fn sd_to_interp(self, deform: f64, sd: f64) -> f64 {
+        match self {
+            DeformScale::Linear => sd,
+            DeformScale::Log => sd / deform,
+        }
+    }
+}
+
 /// One grid point.
 #[derive(Clone, Debug, PartialEq)]
 pub struct TableRow {
@@ -386,13 +422,36 @@ impl Table {
         })
     }
 
-    /// The interpolant of `(area_over_w2, deform)` over `(a/W, ln Ca)`.
+    /// How the deformation enters the interpolant: `ln(deform)` when every node's deformation
+    /// is positive, else `deform` itself. At small `Ca` the deformation grows like a power of
+    /// `Ca` (`~ Ca^2`), a straight line in `(ln Ca, ln deform)`, so the logarithm halves the
+    /// interpolation error along `Ca` and keeps the interpolant positive where a cubic through
+    /// the deformation itself dips below zero (measured: docs/results/lut/README.md).
+    pub fn deform_scale(&self) -> DeformScale {
+        if self
+            .rows
+            .iter()
+            .all(|r| r.deform > 0.0 && r.deform.is_finite())
+        {
+            DeformScale::Log
+        } else {
+            DeformScale::Linear
+        }
+    }
+
+    /// The interpolant of `(area_over_w2, deform)` over `(a/W, ln Ca)`, the deformation on the
+    /// scale of [`Table::deform_scale`].
     pub fn interpolant(&self) -> super::interp::Interpolant {
+        let scale = self.deform_scale();
         super::interp::Interpolant {
             s: self.a_over_w.clone(),
             l: self.ca.iter().map(|c| c.ln()).collect(),
             f: self.rows.iter().map(|r| r.area_over_w2).collect(),
-            g: self.rows.iter().map(|r| r.deform).collect(),
+            g: self
+                .rows
+                .iter()
+                .map(|r| scale.to_interp(r.deform))
+                .collect(),
         }
     }
 }
