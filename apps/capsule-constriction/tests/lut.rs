@@ -297,6 +297,41 @@ fn noise_propagation_matches_finite_differences_of_the_inverse() {
 }
 
 #[test]
+fn deformation_noise_propagation_matches_finite_differences_of_the_inverse() {
+    // As above for a noise in the deformation only: the inversion works on ln(deform) (every
+    // node positive), so the noise enters as sigma_D / D; the finite difference moves D itself.
+    let s = lin_axis(0.1, 0.4, 5);
+    let ca = log_axis(0.05, 0.5, 6);
+    let t = synthetic(&s, &ca, poly);
+    let (f, g) = poly(0.27, 0.15);
+    let sigma = 1e-6 * g; // relative 1e-6: the second-order term is ~ 1e-12
+    let base = InvertOptions {
+        physical: phys(),
+        noise_area_um2: 0.0,
+        noise_deform: sigma,
+        thickness_um: None,
+    };
+    let inv = |d: f64| {
+        invert_events(
+            &t,
+            &[Event {
+                area_um: f * 400.0,
+                deform: d,
+            }],
+            &base,
+        )[0]
+    };
+    let (r0, r1) = (inv(g), inv(g + sigma));
+    let d = (r1.ca / r0.ca).ln().abs();
+    assert!(d > 0.0);
+    assert!(
+        (d / r0.gs_rel_noise - 1.0).abs() < 1e-3,
+        "{d} vs {}",
+        r0.gs_rel_noise
+    );
+}
+
+#[test]
 fn direct_interpolant_reproduces_the_nodes_and_the_inverse_lands_on_them() {
     let s = lin_axis(0.1, 0.4, 4);
     let ca = log_axis(0.05, 0.5, 5);
