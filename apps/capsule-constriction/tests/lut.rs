@@ -256,39 +256,26 @@ fn events_outside_the_table_are_flagged_not_extrapolated() {
     assert!((r.emodulus_kpa - 3.0 * r.gs_n_m / 0.5e-6 / 1e3).abs() < 1e-12 * r.emodulus_kpa);
 }
 
-#[test]
-fn noise_propagation_matches_finite_differences_of_the_inverse() {
-    // The linearized noise of ln Ca for a noise in A only equals the change of the inverted
-    // ln Ca when A moves by sigma_A (to first order: the second-order term is ~ sigma^2).
+/// The linearized noise of `ln Ca` for a noise in one observable (`sigma_a` on the area in
+/// um^2, or `sigma_d` on the deformation) against the change of the inverted `ln Ca` when that
+/// observable moves by its sigma (first order: the second-order term is ~ sigma^2).
+fn check_noise_against_finite_difference(sigma_a: f64, sigma_d: f64) {
     let s = lin_axis(0.1, 0.4, 5);
     let ca = log_axis(0.05, 0.5, 6);
     let t = synthetic(&s, &ca, poly);
     let (f, g) = poly(0.27, 0.15);
-    let sigma = 1e-3; // um^2, on an area of ~ 110 um^2
-    let base = InvertOptions {
+    let opts = InvertOptions {
         physical: phys(),
-        noise_area_um2: sigma,
-        noise_deform: 0.0,
+        noise_area_um2: sigma_a,
+        noise_deform: sigma_d,
         thickness_um: None,
     };
-    let r0 = invert_events(
-        &t,
-        &[Event {
-            area_um: f * 400.0,
-            deform: g,
-        }],
-        &base,
-    )[0];
-    let r1 = invert_events(
-        &t,
-        &[Event {
-            area_um: f * 400.0 + sigma,
-            deform: g,
-        }],
-        &base,
-    )[0];
+    let inv = |area_um: f64, deform: f64| invert_events(&t, &[Event { area_um, deform }], &opts)[0];
+    let r0 = inv(f * 400.0, g);
+    let r1 = inv(f * 400.0 + sigma_a, g + sigma_d);
     let d = (r1.ca / r0.ca).ln().abs();
-    // Relative agreement to O(sigma / A) ~ 1e-5, slack 100.
+    assert!(d > 0.0);
+    // Relative agreement to O(sigma / value) ~ 1e-5, slack 100.
     assert!(
         (d / r0.gs_rel_noise - 1.0).abs() < 1e-3,
         "{d} vs {}",
@@ -297,38 +284,17 @@ fn noise_propagation_matches_finite_differences_of_the_inverse() {
 }
 
 #[test]
+fn noise_propagation_matches_finite_differences_of_the_inverse() {
+    // A noise in the area only: 1e-3 um^2 on an area of ~ 110 um^2.
+    check_noise_against_finite_difference(1e-3, 0.0);
+}
+
+#[test]
 fn deformation_noise_propagation_matches_finite_differences_of_the_inverse() {
-    // As above for a noise in the deformation only: the inversion works on ln(deform) (every
+    // A noise in the deformation only, relative 1e-6: the inversion works on ln(deform) (every
     // node positive), so the noise enters as sigma_D / D; the finite difference moves D itself.
-    let s = lin_axis(0.1, 0.4, 5);
-    let ca = log_axis(0.05, 0.5, 6);
-    let t = synthetic(&s, &ca, poly);
-    let (f, g) = poly(0.27, 0.15);
-    let sigma = 1e-6 * g; // relative 1e-6: the second-order term is ~ 1e-12
-    let base = InvertOptions {
-        physical: phys(),
-        noise_area_um2: 0.0,
-        noise_deform: sigma,
-        thickness_um: None,
-    };
-    let inv = |d: f64| {
-        invert_events(
-            &t,
-            &[Event {
-                area_um: f * 400.0,
-                deform: d,
-            }],
-            &base,
-        )[0]
-    };
-    let (r0, r1) = (inv(g), inv(g + sigma));
-    let d = (r1.ca / r0.ca).ln().abs();
-    assert!(d > 0.0);
-    assert!(
-        (d / r0.gs_rel_noise - 1.0).abs() < 1e-3,
-        "{d} vs {}",
-        r0.gs_rel_noise
-    );
+    let (_, g) = poly(0.27, 0.15);
+    check_noise_against_finite_difference(0.0, 1e-6 * g);
 }
 
 #[test]
