@@ -21,6 +21,7 @@ use crate::scene::GlobalLagKind;
 pub struct RefreshRule {
     every: u64,
     every_stage: bool,
+    lag: GlobalLagKind,
 }
 
 impl RefreshRule {
@@ -29,12 +30,22 @@ impl RefreshRule {
         RefreshRule {
             every: u64::from(every.max(1)),
             every_stage: every <= 1 && lag == GlobalLagKind::Hold,
+            lag,
         }
     }
 
-    /// One log line: when the global part is solved under this rule and `lag`.
-    pub fn describe(&self, lag: GlobalLagKind) -> String {
-        let (between, name) = match lag {
+    /// A few words: when the global part is solved (the `presets` listing).
+    pub fn summary(&self) -> String {
+        match (self.every_stage, self.every) {
+            (true, _) => "global part solved at every stage".into(),
+            (false, 1) => "global part solved once per step (extrapolated)".into(),
+            (false, k) => format!("global part solved every {k} steps"),
+        }
+    }
+
+    /// One log line: when the global part is solved and what it is between solves.
+    pub fn describe(&self) -> String {
+        let (between, name) = match self.lag {
             GlobalLagKind::Hold => ("held", "hold"),
             GlobalLagKind::Linear => ("extrapolated linearly from the last two solves", "linear"),
         };
@@ -78,12 +89,72 @@ pub fn extrapolate_linear(
     }
 }
 
+/// The last solves of a lagged quantity (at most two, oldest first: time and values) and its
+/// value between them under a [`GlobalLagKind`].
+#[derive(Clone, Debug, Default)]
+pub struct SolveHistory {
+    solves: Vec<(f64, Vec<f64>)>,
+}
+
+impl SolveHistory {
+    /// Records a solve at `t`; a second solve at the same time replaces the first (a rejected
+    /// step's first stage).
+    pub fn record(&mut self, t: f64, v: &[f64]) {
+        match self.solves.last_mut() {
+            Some((tl, vl)) if *tl == t => vl.copy_from_slice(v),
+            _ => {
+                if self.solves.len() == 2 {
+                    self.solves.remove(0);
+                }
+                self.solves.push((t, v.to_vec()));
+            }
+        }
+    }
+
+    /// The lagged value at `t` into `out`: the last solve under `hold` (and under `linear` with
+    /// a single solve), else the linear extrapolation of the last two. `false` before any solve.
+    pub fn value_at(&self, t: f64, kind: GlobalLagKind, out: &mut [f64]) -> bool {
+        match (self.solves.as_slice(), kind) {
+            ([], _) => false,
+            ([(t0, v0), (t1, v1)], GlobalLagKind::Linear) => {
+                extrapolate_linear(t, (*t0, v0), (*t1, v1), out);
+                true
+            }
+            ([.., (_, last)], _) => {
+                out.copy_from_slice(last);
+                true
+            }
+        }
+    }
+
+    /// Number of solves kept (0, 1 or 2).
+    pub fn len(&self) -> usize {
+        self.solves.len()
+    }
+
+    /// Whether no solve is kept.
+    pub fn is_empty(&self) -> bool {
+        self.solves.is_empty()
+    }
+
+    /// The kept solves, oldest first.
+    pub fn solves(&self) -> impl DoubleEndedIterator<Item = (f64, &[f64])> {
+        self.solves.iter().map(|(t, v)| (*t, v.as_slice()))
+    }
+
+    /// Forgets every solve.
+    pub fn clear(&mut self) {
+        self.solves.clear();
+    }
+}
+
 /// The global part of a split plan between refreshes: held or extrapolated.
 #[derive(Clone, Debug)]
 pub struct GlobalLag {
     kind: GlobalLagKind,
-    /// The last solves (at most two, oldest first): time and global part at the surface points.
-    history: Vec<(f64, Vec<[f64; 3]>)>,
+    /// The last solves of the global part at the surface points (`linear` only; under `hold`
+    /// the plan keeps its last solve itself).
+    history: SolveHistory,
     buf: Vec<[f64; 3]>,
 }
 
@@ -92,20 +163,14 @@ impl GlobalLag {
     pub fn new(kind: GlobalLagKind) -> Self {
         GlobalLag {
             kind,
-            history: Vec::new(),
+            history: SolveHistory::default(),
             buf: Vec::new(),
         }
     }
 
-    /// The rule.
-    pub fn kind(&self) -> GlobalLagKind {
-        self.kind
-    }
-
     /// [`SplitPlan::velocity_into`] at time `t` under this rule: without `refresh` and with two
     /// earlier solves, `linear` first replaces the plan's global part by its extrapolation to
-    /// `t`; a solve is recorded (a second solve at the same time replaces the first: a
-    /// rejected step's first stage).
+    /// `t`; a solve is recorded ([`SolveHistory::record`]).
     pub fn velocity_into<G: GlobalSolver>(
         &mut self,
         plan: &mut SplitPlan<G>,
@@ -116,15 +181,9 @@ impl GlobalLag {
     ) -> Result<SplitInfo, DriverError> {
         let linear = self.kind == GlobalLagKind::Linear;
         if linear && !refresh && self.history.len() == 2 && plan.smooth_velocity().is_some() {
-            let (t0, v0) = &self.history[0];
-            let (t1, v1) = &self.history[1];
-            self.buf.resize(v1.len(), [0.0; 3]);
-            extrapolate_linear(
-                t,
-                (*t0, v0.as_flattened()),
-                (*t1, v1.as_flattened()),
-                self.buf.as_flattened_mut(),
-            );
+            self.buf.resize(out.len(), [0.0; 3]);
+            self.history
+                .value_at(t, self.kind, self.buf.as_flattened_mut());
             plan.set_smooth_velocity(&self.buf)?;
         }
         let info = plan.velocity_into(surface, refresh, out)?;
@@ -132,15 +191,7 @@ impl GlobalLag {
             && info.global_solved
             && let Some(v) = plan.smooth_velocity()
         {
-            match self.history.last_mut() {
-                Some((tl, vl)) if *tl == t => vl.copy_from_slice(v),
-                _ => {
-                    if self.history.len() == 2 {
-                        self.history.remove(0);
-                    }
-                    self.history.push((t, v.to_vec()));
-                }
-            }
+            self.history.record(t, v.as_flattened());
         }
         Ok(info)
     }
@@ -154,9 +205,9 @@ impl GlobalLag {
             save_smooth(plan, state);
             return;
         }
-        for (t, v) in self.history.iter().rev() {
-            state.extend(v.iter().flatten());
-            state.push(*t);
+        for (t, v) in self.history.solves().rev() {
+            state.extend_from_slice(v);
+            state.push(t);
         }
     }
 
@@ -176,15 +227,17 @@ impl GlobalLag {
             plan.invalidate_global();
             return Ok(());
         }
-        let points = |c: &[f64]| -> Vec<[f64; 3]> {
-            c.chunks_exact(3).map(|p| [p[0], p[1], p[2]]).collect()
-        };
         for rec in s.chunks_exact(n3 + 1).rev() {
-            self.history.push((rec[n3], points(&rec[..n3])));
+            self.history.record(rec[n3], &rec[..n3]);
         }
         plan.set_smooth_velocity(&points(&s[..n3]))?;
         Ok(())
     }
+}
+
+/// Flattened `[x0, y0, z0, ...]` as points.
+fn points(s: &[f64]) -> Vec<[f64; 3]> {
+    s.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect()
 }
 
 /// Appends the plan's lagged smooth velocity (`3 n` values), when it has one, to `state`.
@@ -200,8 +253,7 @@ pub fn restore_smooth<G: GlobalSolver>(
     s: &[f64],
 ) -> Result<(), DriverError> {
     if s.len() == 3 * plan.single_layer().grid_len() {
-        let v: Vec<[f64; 3]> = s.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
-        plan.set_smooth_velocity(&v)?;
+        plan.set_smooth_velocity(&points(s))?;
     } else {
         plan.invalidate_global();
     }
@@ -221,6 +273,24 @@ mod tests {
         let three = RefreshRule::new(3, GlobalLagKind::Hold);
         assert!(three.at_step(6) && !three.at_step(7) && !three.at_eval(false));
         assert!(three.at_eval(true));
+    }
+
+    #[test]
+    fn history_holds_or_extrapolates_and_replaces_a_repeated_time() {
+        let mut h = SolveHistory::default();
+        let mut out = [0.0];
+        assert!(!h.value_at(1.0, GlobalLagKind::Hold, &mut out));
+        h.record(0.0, &[1.0]);
+        // One solve: both rules hold it.
+        assert!(h.value_at(0.5, GlobalLagKind::Linear, &mut out) && out == [1.0]);
+        h.record(1.0, &[5.0]);
+        h.record(1.0, &[3.0]); // the same time again: replaces, does not shift
+        assert_eq!(h.len(), 2);
+        assert!(h.value_at(1.5, GlobalLagKind::Hold, &mut out) && out == [3.0]);
+        assert!(h.value_at(1.5, GlobalLagKind::Linear, &mut out) && out == [4.0]);
+        h.record(2.0, &[0.0]); // a third: the oldest goes
+        let kept: Vec<f64> = h.solves().map(|(t, _)| t).collect();
+        assert_eq!(kept, [1.0, 2.0]);
     }
 
     #[test]

@@ -310,13 +310,9 @@ fn real_main() -> anyhow::Result<()> {
             );
             for f in Fidelity::ALL {
                 let r = f.resolution();
-                let lag = match (r.global_every, r.global_lag) {
-                    (1, capsule_constriction::scene::GlobalLagKind::Hold) => {
-                        "global part solved at every stage".to_string()
-                    }
-                    (1, _) => "global part solved once per step (extrapolated)".to_string(),
-                    (k, _) => format!("global part solved every {k} steps"),
-                };
+                let lag =
+                    capsule_constriction::lagged::RefreshRule::new(r.global_every, r.global_lag)
+                        .summary();
                 println!(
                     "  {:9} p = {:2}, dealias {}, alpha {}, global grid {}x{}x{}, tol {:e}, {lag}: {}",
                     f.name(),

@@ -247,8 +247,8 @@ pub struct RadialRelaxation {
     /// Extrapolate the lagged drift linearly from its last two refreshes
     /// ([`crate::lagged::extrapolate_linear`]) instead of holding the last one.
     pub lag_linear: bool,
-    /// The last refreshes of the lagged drift factor (at most two, oldest first): `(t, factor)`.
-    solved: Vec<(f64, f64)>,
+    /// The last refreshes of the lagged drift factor.
+    solved: crate::lagged::SolveHistory,
     solves: u64,
 }
 
@@ -263,7 +263,7 @@ impl RadialRelaxation {
             drift_omega: 0.0,
             lagged_drift: false,
             lag_linear: false,
-            solved: Vec::new(),
+            solved: Default::default(),
             solves: 0,
         }
     }
@@ -300,28 +300,19 @@ impl VelocityModel for RadialRelaxation {
         refresh: bool,
     ) -> Result<(), DriverError> {
         let f = if self.lagged_drift {
-            match self.solved.as_slice() {
-                [.., last] if !refresh && !self.lag_linear => last.1,
-                [a, b] if !refresh => {
-                    let mut o = [0.0];
-                    crate::lagged::extrapolate_linear(t, (a.0, &[a.1]), (b.0, &[b.1]), &mut o);
-                    o[0]
-                }
-                [.., last] if !refresh => last.1,
-                _ => {
-                    let f = self.drift_factor(t);
-                    match self.solved.last_mut() {
-                        Some(l) if l.0 == t => *l = (t, f),
-                        _ => {
-                            if self.solved.len() == 2 {
-                                self.solved.remove(0);
-                            }
-                            self.solved.push((t, f));
-                        }
-                    }
-                    self.solves += 1;
-                    f
-                }
+            let kind = if self.lag_linear {
+                crate::scene::GlobalLagKind::Linear
+            } else {
+                crate::scene::GlobalLagKind::Hold
+            };
+            let mut lagged = [0.0];
+            if !refresh && self.solved.value_at(t, kind, &mut lagged) {
+                lagged[0]
+            } else {
+                let f = self.drift_factor(t);
+                self.solved.record(t, &[f]);
+                self.solves += 1;
+                f
             }
         } else {
             self.solves += 1;
@@ -360,8 +351,8 @@ impl VelocityModel for RadialRelaxation {
     fn save_state(&self) -> Vec<f64> {
         // [solves, then (t, factor) of each kept refresh, oldest first].
         let mut v = vec![self.solves as f64];
-        for (t, f) in &self.solved {
-            v.extend([*t, *f]);
+        for (t, f) in self.solved.solves() {
+            v.extend([t, f[0]]);
         }
         v
     }
@@ -369,7 +360,10 @@ impl VelocityModel for RadialRelaxation {
         match s {
             [n, rest @ ..] if rest.len() <= 4 && rest.len() % 2 == 0 => {
                 self.solves = *n as u64;
-                self.solved = rest.chunks_exact(2).map(|c| (c[0], c[1])).collect();
+                self.solved.clear();
+                for c in rest.chunks_exact(2) {
+                    self.solved.record(c[0], &c[1..]);
+                }
                 Ok(())
             }
             _ => Err(DriverError::Checkpoint {

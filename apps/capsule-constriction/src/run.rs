@@ -283,7 +283,7 @@ fn drive(
     let mut stepper = crate::imex::Integrator::for_scene(&scene, cfg, ns)?;
     log.line(&stepper.describe());
     if model.has_global_part() {
-        log.line(&refresh_rule.describe(r.global_lag));
+        log.line(&refresh_rule.describe());
     }
     let mut hold_frame = crate::hold::HoldFrame::new(shape.n_lat - 1)?;
     let mut xbuf = vec![0.0; n];
