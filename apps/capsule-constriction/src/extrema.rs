@@ -37,6 +37,38 @@ use crate::error::DriverError;
 /// reference's values on the measured shapes (docs/validation.md).
 pub const UPSAMPLE: usize = 2;
 
+/// The degree-`p` SH coefficients (membrane-sh order) of `x`, `y` and `z` of the surface whose
+/// working-grid synthesis is `x` (flattened `[x0, y0, z0, ...]` on the `(p+1) x 2(p+1)` grid).
+///
+/// # Errors
+/// `membrane-sh` errors for a degree out of range or `x` of the wrong length.
+pub fn grid_coefficients(p: usize, x: &[f64]) -> Result<[Vec<f64>; 3], DriverError> {
+    let work = ShtPlan::for_degree(p).map_err(DriverError::from)?;
+    let mut ws = work.make_scratch();
+    let n = work.n_points();
+    if x.len() != 3 * n {
+        return Err(DriverError::from(MembraneError::BufferLength {
+            name: "grid positions",
+            expected: 3 * n,
+            got: x.len(),
+        }));
+    }
+    let mut comp = vec![0.0; n];
+    let mut coef = [
+        vec![0.0; work.n_coeffs()],
+        vec![0.0; work.n_coeffs()],
+        vec![0.0; work.n_coeffs()],
+    ];
+    for (k, c) in coef.iter_mut().enumerate() {
+        for (j, v) in comp.iter_mut().enumerate() {
+            *v = x[3 * j + k];
+        }
+        work.analyze_into(&comp, c, &mut ws)
+            .map_err(DriverError::from)?;
+    }
+    Ok(coef)
+}
+
 /// The continuous degree-`p` surface of a working grid, with a finer sample grid.
 pub struct ContinuousSurface {
     /// Degree `p` on the sample grid.
@@ -53,30 +85,7 @@ impl ContinuousSurface {
     /// # Errors
     /// `membrane-sh` errors for a degree out of range or `x` of the wrong length.
     pub fn from_grid(p: usize, x: &[f64], factor: usize) -> Result<Self, DriverError> {
-        let work = ShtPlan::for_degree(p).map_err(DriverError::from)?;
-        let mut ws = work.make_scratch();
-        let n = work.n_points();
-        if x.len() != 3 * n {
-            return Err(DriverError::from(MembraneError::BufferLength {
-                name: "grid positions",
-                expected: 3 * n,
-                got: x.len(),
-            }));
-        }
-        let mut comp = vec![0.0; n];
-        let mut coef = [
-            vec![0.0; work.n_coeffs()],
-            vec![0.0; work.n_coeffs()],
-            vec![0.0; work.n_coeffs()],
-        ];
-        for (k, c) in coef.iter_mut().enumerate() {
-            for (j, v) in comp.iter_mut().enumerate() {
-                *v = x[3 * j + k];
-            }
-            work.analyze_into(&comp, c, &mut ws)
-                .map_err(DriverError::from)?;
-        }
-        Self::from_coefficients(p, coef, factor)
+        Self::from_coefficients(p, grid_coefficients(p, x)?, factor)
     }
 
     /// The surface with degree-`p` coefficients `[cx, cy, cz]` (membrane-sh order).

@@ -29,7 +29,7 @@
 //! spectrally accurate for a smooth strictly convex hull and second order where the hull has
 //! a straight face (`h` has a kink there).
 
-use membrane_sh::{Grid, MembraneError, ShtPlan};
+use membrane_sh::{Grid, ShtPlan};
 use serde::{Deserialize, Serialize};
 
 use crate::error::DriverError;
@@ -84,18 +84,7 @@ impl ProjectedContour {
 /// # Errors
 /// `membrane-sh` errors for a degree out of range or `x` of the wrong length.
 pub fn project_xy_from_grid(p: usize, x: &[f64]) -> Result<ProjectedContour, DriverError> {
-    let work = ShtPlan::for_degree(p)?;
-    let n = work.n_points();
-    if x.len() != 3 * n {
-        return Err(DriverError::from(MembraneError::BufferLength {
-            name: "grid positions",
-            expected: 3 * n,
-            got: x.len(),
-        }));
-    }
-    let comp = |k: usize| -> Vec<f64> { x.iter().skip(k).step_by(3).copied().collect() };
-    let cx = work.analyze(&comp(0))?;
-    let cy = work.analyze(&comp(1))?;
+    let [cx, cy, _] = crate::extrema::grid_coefficients(p, x)?;
     project_xy(p, &cx, &cy)
 }
 
