@@ -799,6 +799,7 @@ fn the_table_files_in_scenes_plan() {
         ("lut-rtdc-20um-small.toml", 5, 4),
         ("lut-rtdc-20um-check.toml", 4, 3),
         ("lut-rtdc-20um-ca-line.toml", 2, 13),
+        ("lut-rtdc-20um-random.toml", 4, 3),
     ] {
         let spec = LutSpec::read(&scenes.join(file)).unwrap_or_else(|e| panic!("{file}: {e}"));
         assert_eq!((spec.a_over_w.len(), spec.ca.len()), (n_aw, n_ca), "{file}");
@@ -816,5 +817,12 @@ fn the_table_files_in_scenes_plan() {
     for (i, c) in check.ca.iter().enumerate() {
         assert!((c - (small.ca[i] * small.ca[i + 1]).sqrt()).abs() < 1e-12 * c);
     }
+    // The random check's points are inside the small table and on none of its nodes.
+    let random = LutSpec::read(&scenes.join("lut-rtdc-20um-random.toml")).unwrap();
+    let inside = |v: f64, axis: &[f64]| {
+        v > axis[0] && v < axis[axis.len() - 1] && axis.iter().all(|n| (v - n).abs() > 1e-3 * n)
+    };
+    assert!(random.a_over_w.iter().all(|&a| inside(a, &small.a_over_w)));
+    assert!(random.ca.iter().all(|&c| inside(c, &small.ca)));
     let _ = std::fs::remove_dir_all(&d);
 }

@@ -31,7 +31,8 @@
 //! - Deformed walls: the Stokes operator in `(x, eta, z)` with variable coefficients, solved by
 //!   right-preconditioned flexible GMRES; the preconditioner is, per spanwise wavenumber, a
 //!   sparse LU of the same operator discretized by staggered second-order differences in `x`
-//!   (module `mapped_fd`; [`MappedPreconditioner`]), or the flat solve at the mean gap.
+//!   (module `mapped_fd`; [`MappedPreconditioner`]; assembled and factored in single
+//!   precision, applied to `f64` data), or the flat solve at the mean gap.
 //!   The mean pressure's `T_{N-1}` mode, invisible to every collocation row, carries the left
 //!   null vector of the operator as a slack column, so wall data whose discrete net injection
 //!   is not zero stays solvable: the solution then satisfies every row but a multiple of that
