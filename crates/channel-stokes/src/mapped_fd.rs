@@ -48,8 +48,9 @@ type C = Complex64;
 
 /// Precision of the assembled blocks and their LU factors. The preconditioner only has to be
 /// close to the spectral operator (its own discretization differs from it at O(1) at the grid
-/// scale), and FGMRES iterates on the exact operator in `f64`, so single precision costs no
-/// iterations (S4 draft grid 96 x 17 x 24: 22 cold / 18 warm at 1e-8 either way) and halves
+/// scale), and FGMRES iterates on the exact operator in `f64`, so single precision costs few
+/// iterations at 1e-8 (S4 draft grid 96 x 17 x 24: 22 cold / 18 warm either way; at 48 x 17 x
+/// 24 one more per bump solve, and 20 instead of 15 for the background) and halves
 /// the factor bytes each application streams (the solve is bound by memory traffic: 70 -> 48.5
 /// ms per FGMRES iteration, factorization 3.1 -> 1.8 s). The transforms to and from the
 /// staggered grid stay `f64`.

@@ -12,9 +12,10 @@
 //! The coefficients come from `tools/erfcx_fit.py` (50-digit values from mpmath); its measured
 //! worst relative error of the `f64` evaluation (Estrin's scheme, `estrin13`) is 5.1e-16 (the
 //! table's header). The product with `exp(-x^2)` carries the Gaussian's own rounding, `x^2`
-//! ulps (the rounded `x * x` in the exponent), the same the kernel's Gaussian term has. This replaced `libm::erfc`, whose
-//! software exponential was 19 % of the README default run's samples (docs/performance.md);
-//! `libm` stays the reference in the tests and the fallback below 0.5.
+//! ulps (the rounded `x * x` in the exponent), the same the kernel's Gaussian term has. This
+//! replaced `libm::erfc`, whose software exponential was 19 % of the README default run's
+//! samples (docs/performance.md); `libm` stays the reference in the tests and the fallback
+//! below 0.5.
 
 #[rustfmt::skip]
 mod table {
@@ -22,8 +23,8 @@ mod table {
 }
 use table::{ERFCX_INV_H, ERFCX_PIECES, ERFCX_TAIL, ERFCX_X0, ERFCX_X1};
 
-/// `1 / sqrt(pi)`.
-const FRAC_1_SQRT_PI: f64 = 0.564_189_583_547_756_3;
+/// `1 / sqrt(pi)` (half of std's `2 / sqrt(pi)`: exact).
+const FRAC_1_SQRT_PI: f64 = 0.5 * std::f64::consts::FRAC_2_SQRT_PI;
 
 /// `sum_k c_k s^k` for 13 coefficients by Estrin's scheme: pairs, then pairs of pairs, so the
 /// dependency chain is 4 multiply-adds deep instead of Horner's 12 (the table evaluation is
@@ -39,7 +40,7 @@ fn estrin13(c: &[f64; 13], s: f64) -> f64 {
     (q0 + q1 * s4) + (q2 + c[12] * s4) * s8
 }
 
-/// `exp(x^2) erfc(x)` for `x >= 0.5` (relative error below 4e-16).
+/// `exp(x^2) erfc(x)` for `x >= 0.5` (relative error at most 5.1e-16, the table's header).
 #[inline(always)]
 fn erfcx_table(x: f64) -> f64 {
     debug_assert!(x >= ERFCX_X0);
@@ -105,6 +106,7 @@ mod tests {
             worst = worst.max(rel / (1.0 + x * x));
             x += 0.000_731_3;
         }
+        // Away from the Gaussian's x^2 ulps the table's own 5.1e-16 (2.3 eps) plus libm's ulp.
         assert!(worst < 4.0 * f64::EPSILON, "{worst:.2e}");
         // Piece boundaries and the switch to the tail, from both sides.
         for k in 1..=15 {
@@ -121,7 +123,8 @@ mod tests {
 
     /// `erfcx` itself, where `erfc` underflows: the asymptotic series
     /// `erfcx(x) = (1 - u + 3u^2 - 15u^3 + 105u^4 - 945u^5) / (x sqrt(pi))`, `u = 1/(2x^2)`
-    /// (error below the next term, `10395 u^6`: 3e-16 relative at `x = 30`).
+    /// (error below the next term, `10395 u^6`: 3e-16 relative at `x = 30`). Bound: that 3e-16
+    /// plus the table's 5.1e-16 is 3.7 eps, so 4 eps.
     #[test]
     fn tail_follows_the_asymptotic_series() {
         for x in [30.0, 50.0, 1e3, 1e6, 1e9] {

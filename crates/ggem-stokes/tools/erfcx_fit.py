@@ -58,7 +58,7 @@ def cheb_to_monomial(f, deg):
     return [float(c) for c in mono]
 
 
-def horner(c, s):
+def evaluate(c, s):
     """The Rust evaluation (src/special.rs, `estrin13`) for 13 coefficients, Horner otherwise."""
     if len(c) == 13:
         s2 = s * s
@@ -92,9 +92,9 @@ def approx(x):
     if x < X1:
         p = int((x - X0) / H)
         s = 2.0 * ((x - X0) / H - p) - 1.0
-        return horner(pieces[p], s)
+        return evaluate(pieces[p], s)
     u = (X1 / x) ** 2
-    return horner(tail, 2.0 * u - 1.0) / (x * np.sqrt(np.pi))
+    return evaluate(tail, 2.0 * u - 1.0) / (x * np.sqrt(np.pi))
 
 
 worst = 0.0
