@@ -30,9 +30,9 @@
 //!   exact to round-off for polynomial-in-`y` solutions (Poiseuille, Couette).
 //! - Deformed walls: the Stokes operator in `(x, eta, z)` with variable coefficients, solved by
 //!   right-preconditioned flexible GMRES; the preconditioner is, per spanwise wavenumber, a
-//!   sparse LU of the same operator discretized by staggered second-order differences in `x`
-//!   (module `mapped_fd`; [`MappedPreconditioner`]; assembled and factored in single
-//!   precision, applied to `f64` data), or the flat solve at the mean gap.
+//!   direct solve of the same operator discretized by staggered second-order differences in
+//!   `x` (module `mapped_fd`, factored by block elimination along the periodic `x` line, module
+//!   `blockcyclic`; [`MappedPreconditioner`]), or the flat solve at the mean gap.
 //!   The mean pressure's `T_{N-1}` mode, invisible to every collocation row, carries the left
 //!   null vector of the operator as a slack column, so wall data whose discrete net injection
 //!   is not zero stays solvable: the solution then satisfies every row but a multiple of that
@@ -80,6 +80,7 @@
 //!
 //! [`GlobalSolver::wall_points`]: ggem_stokes::GlobalSolver::wall_points
 
+mod blockcyclic;
 mod cheb;
 mod dense;
 mod duct;

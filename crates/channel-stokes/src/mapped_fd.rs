@@ -1,7 +1,7 @@
 //! Finite-difference preconditioner of the mapped channel operator (module `mapped`): per
 //! spanwise wavenumber `kz` a low-order discretization of the SAME mapped Stokes operator, with
 //! the same metric coefficients, wall rows, flux rows and mean-pressure gauge, factored once per
-//! solver by a sparse LU (faer).
+//! solver by block elimination along the periodic `x` line (module `blockcyclic`).
 //!
 //! The wall depends on `x` only, so the `kz` modes of the mapped operator decouple exactly. For
 //! each `kz` the preconditioner keeps `eta` spectral (the Gauss-Lobatto differentiation
@@ -33,28 +33,14 @@
 //! parts of the data are its two right-hand sides.
 
 use crate::ChannelError;
+use crate::blockcyclic::{BlockCyclic, Entry};
 use crate::cheb;
 use crate::grid::Grid;
-use faer::Mat;
-use faer::linalg::solvers::SolveCore;
-use faer::reborrow::ReborrowMut;
-use faer::sparse::linalg::solvers::Lu;
-use faer::sparse::{SparseColMat, Triplet};
 use realfft::num_complex::Complex64;
 use rustfft::{Fft, FftPlanner};
 use std::sync::Arc;
 
 type C = Complex64;
-
-/// Precision of the assembled blocks and their LU factors. The preconditioner only has to be
-/// close to the spectral operator (its own discretization differs from it at O(1) at the grid
-/// scale), and FGMRES iterates on the exact operator in `f64`, so single precision costs few
-/// iterations at 1e-8 (S4 draft grid 96 x 17 x 24: 22 cold / 18 warm either way; at 48 x 17 x
-/// 24 one more per bump solve, and 20 instead of 15 for the background) and halves
-/// the factor bytes each application streams (the solve is bound by memory traffic: 70 -> 48.5
-/// ms per FGMRES iteration, factorization 3.1 -> 1.8 s). The transforms to and from the
-/// staggered grid stay `f64`.
-type Factor = f32;
 
 /// Metric coefficients of the map at one abscissa: `eta_x`, `eta_xx`, `eta_x^2 + eta_y^2` per
 /// Gauss-Lobatto node, `eta_y` and `h/2`.
@@ -102,8 +88,8 @@ pub(crate) struct MappedFd {
     ns: usize,
     /// `exp(i kx dx/2)` per FFT index (0 at the Nyquist index).
     shift: Vec<C>,
-    /// LU of the block of each `q` (`None` for the spanwise Nyquist index, kept zero).
-    blocks: Vec<Option<Lu<usize, Factor>>>,
+    /// Factors of the block of each `q` (`None` for the spanwise Nyquist index, kept zero).
+    blocks: Vec<Option<BlockCyclic>>,
 
     fwd: Arc<dyn Fft<f64>>,
     inv: Arc<dyn Fft<f64>>,
@@ -133,9 +119,12 @@ fn alt(j: usize) -> f64 {
 }
 
 impl MappedFd {
-    /// Estimated bytes of the factors for `grid`: about `8 (4 ny)^2` stored entries (value and
-    /// index, 12 bytes) per `x` column and block, from the measured +743 MiB of R6 at
-    /// 144 x 17 x 24 (12 blocks).
+    /// Estimated bytes of the factors for `grid`, the budget rule that chooses this
+    /// preconditioner (module `mapped`): `100 (4 ny)^2` bytes per `x` column and block, from the
+    /// measured +743 MiB of R6 at 144 x 17 x 24 with the general sparse LU this module used
+    /// before. The block elimination stores about `5 (4 ny)^2` `f64` entries per column and
+    /// block (40 bytes x `(4 ny)^2`), so the estimate is now 2.5x high; it is kept so that every
+    /// grid keeps the preconditioner it had (a larger budget is a measured change to make).
     pub fn estimated_bytes(grid: &Grid) -> f64 {
         let nzc = grid.nz / 2 + 1;
         let blocks = if grid.nz > 1 { nzc - 1 } else { 1 };
@@ -178,30 +167,32 @@ impl MappedFd {
             length: grid.length,
             depth: grid.depth,
         };
+        // The blocks are independent: factored in parallel (each one's arithmetic is fixed).
+        use rayon::prelude::*;
+        let built: Vec<Result<Option<(usize, BlockCyclic)>, ChannelError>> = kz
+            .par_iter()
+            .enumerate()
+            .map(|(q, &k)| {
+                if nz > 1 && q == nzc - 1 {
+                    return Ok(None);
+                }
+                let (_, entries) = geo.assemble(q == 0, k);
+                let extra = if q == 0 { MEAN_EXTRA } else { 0 };
+                let f = BlockCyclic::factor(nx, 4 * ny, extra, &entries, "finite-difference block")
+                    .map_err(|e| ChannelError::Preconditioner {
+                        block: q,
+                        reason: format!("block elimination: {e}"),
+                    })?;
+                Ok(Some((entries.len(), f)))
+            })
+            .collect();
         let mut blocks = Vec::with_capacity(nzc);
         let mut nnz = 0;
-        for (q, &k) in kz.iter().enumerate() {
-            if nz > 1 && q == nzc - 1 {
-                blocks.push(None);
-                continue;
-            }
-            let (n, entries) = geo.assemble(q == 0, k);
-            nnz += entries.len();
-            let entries: Vec<Triplet<usize, usize, Factor>> = entries
-                .iter()
-                .map(|t| Triplet::new(t.row, t.col, t.val as Factor))
-                .collect();
-            let a = SparseColMat::<usize, Factor>::try_new_from_triplets(n, n, &entries).map_err(
-                |e| ChannelError::Preconditioner {
-                    block: q,
-                    reason: format!("assembly: {e:?}"),
-                },
-            )?;
-            let lu = a.sp_lu().map_err(|e| ChannelError::Preconditioner {
-                block: q,
-                reason: format!("sparse LU: {e:?}"),
-            })?;
-            blocks.push(Some(lu));
+        for b in built {
+            blocks.push(b?.map(|(n, f)| {
+                nnz += n;
+                f
+            }));
         }
         let shift = (0..nx)
             .map(|m| {
@@ -229,7 +220,11 @@ impl MappedFd {
             inv,
             work: (0..nzc)
                 .map(|_| BlockWork {
-                    rhs: Mat::zeros(4 * nx * ny + MEAN_EXTRA, 2),
+                    rhs: [
+                        vec![0.0; 4 * nx * ny + MEAN_EXTRA],
+                        vec![0.0; 4 * nx * ny + MEAN_EXTRA],
+                    ],
+                    scratch: Vec::new(),
                     line: vec![C::default(); nx],
                     fscr: vec![C::default(); scr],
                     out: vec![C::default(); 4 * nx * ny + 1],
@@ -286,13 +281,15 @@ impl MappedFd {
 }
 
 /// A block's factor and its scratch, as the block loop yields them.
-type BlockPair<'a> = (&'a Option<Lu<usize, Factor>>, &'a mut BlockWork);
+type BlockPair<'a> = (&'a Option<BlockCyclic>, &'a mut BlockWork);
 
 /// Scratch of one block solve; `out` holds its spectral lines `(f, m, j)` and, for `kz = 0`,
 /// `(Gx, Gz)` last.
 #[derive(Clone)]
 struct BlockWork {
-    rhs: Mat<Factor>,
+    /// The two real right-hand sides (real and imaginary parts), solved in place.
+    rhs: [Vec<f64>; 2],
+    scratch: Vec<f64>,
     line: Vec<C>,
     fscr: Vec<C>,
     out: Vec<C>,
@@ -311,7 +308,7 @@ struct Plan<'a> {
 
 impl Plan<'_> {
     /// Block `q` of `B^{-1} v` into `w.out` (zero for a block without factor).
-    fn block(&self, q: usize, lu: Option<&Lu<usize, Factor>>, v: &[C], w: &mut BlockWork) {
+    fn block(&self, q: usize, lu: Option<&BlockCyclic>, v: &[C], w: &mut BlockWork) {
         let (nx, ny, nzc, ns) = (self.nx, self.ny, self.nzc, self.ns);
         let nb = 4 * nx * ny;
         let Some(lu) = lu else {
@@ -319,7 +316,9 @@ impl Plan<'_> {
             return;
         };
         let n = if q == 0 { nb + MEAN_EXTRA } else { nb };
-        let mut rhs = w.rhs.as_mut().subrows_mut(0, n);
+        debug_assert_eq!(lu.n(), n);
+        let [r0, r1] = &mut w.rhs;
+        let (r0, r1) = (&mut r0[..n], &mut r1[..n]);
         // Spectral lines to the staggered grid (unnormalized inverse DFT in x).
         for f in 0..4 {
             for j in 0..ny {
@@ -335,26 +334,26 @@ impl Plan<'_> {
                         c = C::new(c.im, -c.re);
                     }
                     let k = idx(ny, f, i, j);
-                    rhs[(k, 0)] = c.re as Factor;
-                    rhs[(k, 1)] = c.im as Factor;
+                    r0[k] = c.re;
+                    r1[k] = c.im;
                 }
             }
         }
         if q == 0 {
             let g = v[4 * ns];
             for (e, val) in [g.re, g.im, 0.0, 0.0].into_iter().enumerate() {
-                rhs[(nb + e, 0)] = val as Factor;
-                rhs[(nb + e, 1)] = 0.0;
+                r0[nb + e] = val;
+                r1[nb + e] = 0.0;
             }
         }
-        lu.solve_in_place_with_conj(faer::Conj::No, rhs.rb_mut());
-        let rhs = w.rhs.as_ref();
+        lu.solve2(r0, r1, &mut w.scratch);
+        let (r0, r1) = (&w.rhs[0], &w.rhs[1]);
         let norm = 1.0 / nx as f64;
         for f in 0..4 {
             for j in 0..ny {
                 for i in 0..nx {
                     let k = idx(ny, f, i, j);
-                    let mut c = C::new(rhs[(k, 0)] as f64, rhs[(k, 1)] as f64);
+                    let mut c = C::new(r0[k], r1[k]);
                     if f == 2 && q > 0 {
                         // w = i w~.
                         c = C::new(-c.im, c.re);
@@ -370,7 +369,7 @@ impl Plan<'_> {
             }
         }
         if q == 0 {
-            w.out[nb] = C::new(rhs[(nb, 0)] as f64, rhs[(nb + 1, 0)] as f64);
+            w.out[nb] = C::new(r0[nb], r0[nb + 1]);
         }
     }
 }
@@ -397,7 +396,7 @@ struct Geometry<'a> {
 impl Geometry<'_> {
     /// Triplets of the block at spanwise wavenumber `kz` (`mean`: the `kz = 0` block with its
     /// pressure gradient, flux rows and bordering). Returns the order and the merged entries.
-    fn assemble(&self, mean: bool, kz: f64) -> (usize, Vec<Triplet<usize, usize, f64>>) {
+    fn assemble(&self, mean: bool, kz: f64) -> (usize, Vec<Entry>) {
         let (nx, ny, dx) = (self.nx, self.ny, self.dx);
         let nb = 4 * nx * ny;
         let n = if mean { nb + MEAN_EXTRA } else { nb };
@@ -514,14 +513,14 @@ impl Geometry<'_> {
         }
         // Merge duplicates (sorted by column, then row).
         e.sort_by_key(|a| (a.1, a.0));
-        let mut merged: Vec<Triplet<usize, usize, f64>> = Vec::with_capacity(e.len());
+        let mut merged: Vec<Entry> = Vec::with_capacity(e.len());
         for (r, c, v) in e {
             match merged.last_mut() {
-                Some(t) if t.row == r && t.col == c => t.val += v,
-                _ => merged.push(Triplet::new(r, c, v)),
+                Some(t) if t.0 == r && t.1 == c => t.2 += v,
+                _ => merged.push((r, c, v)),
             }
         }
-        merged.retain(|t| t.val != 0.0);
+        merged.retain(|t| t.2 != 0.0);
         (n, merged)
     }
 }

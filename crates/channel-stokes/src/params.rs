@@ -37,8 +37,8 @@ pub struct ChannelSolverParams {
 /// Right preconditioner of the deformed `z`-periodic channel (the duct keeps its flat one).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum MappedPreconditioner {
-    /// Per spanwise wavenumber, a sparse LU of the mapped operator discretized by second-order
-    /// differences in `x` on a staggered grid (Chebyshev in `eta`, the same metric, wall, flux
+    /// Per spanwise wavenumber, a direct solve (block elimination along the periodic `x` line)
+    /// of the mapped operator discretized by second-order differences in `x` on a staggered grid (Chebyshev in `eta`, the same metric, wall, flux
     /// and gauge rows), factored once per solver (docs/method.md).
     #[default]
     FiniteDifference,

@@ -160,7 +160,7 @@ impl ChannelSolver {
         }
     }
 
-    /// Assembled nonzeros and wall seconds (assembly and sparse LU) of the finite-difference
+    /// Assembled nonzeros and wall seconds (assembly and factorization) of the finite-difference
     /// preconditioner of a deformed `z`-periodic channel, once the first solve has built it.
     pub fn preconditioner_build(&self) -> Option<(usize, f64)> {
         match &self.backend {

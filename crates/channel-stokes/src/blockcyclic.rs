@@ -1,0 +1,400 @@
+//! Direct solver for a bordered periodic block-tridiagonal matrix: the structure of the
+//! finite-difference preconditioner's per-`kz` blocks (module `mapped_fd`).
+//!
+//! The unknowns come in `nx` columns of `b` (column `i` couples to `i - 1`, `i`, `i + 1`
+//! modulo `nx` only), followed by `e` extra unknowns coupled to everything. The first `nx - 1`
+//! columns form the chain `T`, a plain block-tridiagonal matrix; the last column and the extras
+//! form the border (`s = b + e` unknowns):
+//!
+//! ```text
+//! A = [ T  B ]      T = tridiag(L_i, D_i, U_i),  i = 0 .. nx-2
+//!     [ C  G ]
+//! ```
+//!
+//! Block elimination of the chain (no pivoting across columns, partial pivoting inside each
+//! column's Schur complement, stored as its explicit inverse):
+//!
+//! ```text
+//! S_0 = D_0,   M_i = L_i S_{i-1}^{-1},   S_i = D_i - M_i U_{i-1}
+//! W = T^{-1} B,   Sigma = G - C W   (the border's Schur complement, inverted)
+//! ```
+//!
+//! and a solve is one pass over the stored blocks: forward `z_i = r_i - M_i z_{i-1}`, back
+//! `y_i = S_i^{-1} (z_i - U_i y_{i+1})`, then `x_border = Sigma^{-1} (r_border - C y)` and
+//! `x_chain = y - W x_border`. Storage: `M_i`, `S_i^{-1}`, `U_i` per column plus the dense
+//! `W` and `C` (`n_chain x s` each), about `5 nx b^2` entries, where a general sparse LU of the
+//! same matrix needs about 8 (and repacks its panels at every solve). The factorization is done
+//! in `f64`; the stored blocks are rounded to `f64` (the preconditioner's precision, module
+//! `mapped_fd`), column-major, so that the solve is a sequence of vectorizable column updates
+//! applied to two right-hand sides in one pass.
+//!
+//! No pivoting across columns means a column's Schur complement `S_i` must be invertible: a
+//! singular or tiny pivot inside one is reported as [`ChannelError::SingularSystem`].
+
+use crate::ChannelError;
+use crate::dense::invert;
+
+/// `(row, column, value)` entries, duplicates summed.
+pub(crate) type Entry = (usize, usize, f64);
+
+/// Factors of a bordered periodic block-tridiagonal matrix (module docs).
+#[derive(Clone, Debug)]
+pub(crate) struct BlockCyclic {
+    nx: usize,
+    b: usize,
+    s: usize,
+    /// Per chain column `i`: `M_i` (zero for `i = 0`), `S_i^{-1}`, `U_i` (zero for the last),
+    /// each `b x b` column-major.
+    m: Vec<f64>,
+    sinv: Vec<f64>,
+    up: Vec<f64>,
+    /// `W = T^{-1} B`, `n_chain x s` column-major.
+    w: Vec<f64>,
+    /// `C`, `s x n_chain` column-major.
+    c: Vec<f64>,
+    /// `Sigma^{-1}`, `s x s` column-major.
+    sigma_inv: Vec<f64>,
+}
+
+/// Row-major dense products and updates used by the factorization (`f64`).
+fn matmul(a: &[f64], b: &[f64], n: usize, k: usize, m: usize, out: &mut [f64]) {
+    // out (n x m) = a (n x k) * b (k x m), row-major, i-l-j order (contiguous inner loop).
+    out[..n * m].fill(0.0);
+    for i in 0..n {
+        let oi = &mut out[i * m..(i + 1) * m];
+        for l in 0..k {
+            let v = a[i * k + l];
+            if v != 0.0 {
+                for (o, &x) in oi.iter_mut().zip(&b[l * m..(l + 1) * m]) {
+                    *o += v * x;
+                }
+            }
+        }
+    }
+}
+
+/// Row-major `n x m` to column-major `f64`.
+fn to_col(a: &[f64], n: usize, m: usize) -> Vec<f64> {
+    let mut out: Vec<f64> = vec![0.0; n * m];
+    for i in 0..n {
+        for j in 0..m {
+            out[j * n + i] = a[i * m + j];
+        }
+    }
+    out
+}
+
+/// `y (n) += A x` for a column-major `n x m` block `a`, two right-hand sides at once.
+#[inline]
+fn gemv2_add(a: &[f64], n: usize, x0: &[f64], x1: &[f64], y0: &mut [f64], y1: &mut [f64]) {
+    for (j, col) in a.chunks_exact(n).enumerate() {
+        let (u, v) = (x0[j], x1[j]);
+        if u == 0.0 && v == 0.0 {
+            continue;
+        }
+        for ((p, q), &c) in y0.iter_mut().zip(y1.iter_mut()).zip(col) {
+            *p += c * u;
+            *q += c * v;
+        }
+    }
+}
+
+/// `y (n) -= A x`, as [`gemv2_add`].
+#[inline]
+fn gemv2_sub(a: &[f64], n: usize, x0: &[f64], x1: &[f64], y0: &mut [f64], y1: &mut [f64]) {
+    for (j, col) in a.chunks_exact(n).enumerate() {
+        let (u, v) = (x0[j], x1[j]);
+        if u == 0.0 && v == 0.0 {
+            continue;
+        }
+        for ((p, q), &c) in y0.iter_mut().zip(y1.iter_mut()).zip(col) {
+            *p -= c * u;
+            *q -= c * v;
+        }
+    }
+}
+
+impl BlockCyclic {
+    /// Factors the matrix of order `nx b + e` given by `entries` (every entry must couple
+    /// columns at most one apart, modulo `nx`, or involve an extra unknown).
+    pub(crate) fn factor(
+        nx: usize,
+        b: usize,
+        e: usize,
+        entries: &[Entry],
+        what: &'static str,
+    ) -> Result<Self, ChannelError> {
+        assert!(nx >= 3, "a periodic chain needs at least 3 columns");
+        let nc = nx - 1;
+        let nch = nc * b;
+        let s = b + e;
+        let bb = b * b;
+        // Dense pieces, row-major f64.
+        let mut d = vec![0.0; nc * bb];
+        let mut lo = vec![0.0; nc * bb];
+        let mut up = vec![0.0; nc * bb];
+        let mut bm = vec![0.0; nch * s];
+        let mut cm = vec![0.0; s * nch];
+        let mut g = vec![0.0; s * s];
+        for &(r, c, v) in entries {
+            match (r < nch, c < nch) {
+                (true, true) => {
+                    let (bi, oi) = (r / b, r % b);
+                    let (bj, oj) = (c / b, c % b);
+                    let at = oi * b + oj;
+                    if bj == bi {
+                        d[bi * bb + at] += v;
+                    } else if bj + 1 == bi {
+                        lo[bi * bb + at] += v;
+                    } else if bi + 1 == bj {
+                        up[bi * bb + at] += v;
+                    } else {
+                        panic!("{what}: entry ({r}, {c}) couples columns {bi} and {bj}");
+                    }
+                }
+                (true, false) => bm[r * s + (c - nch)] += v,
+                (false, true) => cm[(r - nch) * nch + c] += v,
+                (false, false) => g[(r - nch) * s + (c - nch)] += v,
+            }
+        }
+        // Chain elimination.
+        let mut m = vec![0.0; nc * bb];
+        let mut sinv = vec![0.0; nc * bb];
+        let mut tmp = vec![0.0; bb];
+        for i in 0..nc {
+            let mut si = d[i * bb..(i + 1) * bb].to_vec();
+            if i > 0 {
+                let mi = &mut m[i * bb..(i + 1) * bb];
+                let prev = &sinv[(i - 1) * bb..i * bb];
+                matmul(&lo[i * bb..(i + 1) * bb], prev, b, b, b, mi);
+                matmul(mi, &up[(i - 1) * bb..i * bb], b, b, b, &mut tmp);
+                for (x, t) in si.iter_mut().zip(&tmp) {
+                    *x -= t;
+                }
+            }
+            let inv = invert(si, b, what)?;
+            sinv[i * bb..(i + 1) * bb].copy_from_slice(&inv);
+        }
+        // W = T^{-1} B, all s columns at once (row-major nch x s).
+        let mut w = bm;
+        let mut rows = vec![0.0; b * s];
+        for i in 1..nc {
+            // z_i -= M_i z_{i-1}
+            let (head, tail) = w.split_at_mut(i * b * s);
+            matmul(
+                &m[i * bb..(i + 1) * bb],
+                &head[(i - 1) * b * s..],
+                b,
+                b,
+                s,
+                &mut rows,
+            );
+            for (x, t) in tail[..b * s].iter_mut().zip(&rows) {
+                *x -= t;
+            }
+        }
+        let mut zi = vec![0.0; b * s];
+        for i in (0..nc).rev() {
+            zi.copy_from_slice(&w[i * b * s..(i + 1) * b * s]);
+            if i + 1 < nc {
+                matmul(
+                    &up[i * bb..(i + 1) * bb],
+                    &w[(i + 1) * b * s..(i + 2) * b * s],
+                    b,
+                    b,
+                    s,
+                    &mut rows,
+                );
+                for (x, t) in zi.iter_mut().zip(&rows) {
+                    *x -= t;
+                }
+            }
+            matmul(
+                &sinv[i * bb..(i + 1) * bb],
+                &zi,
+                b,
+                b,
+                s,
+                &mut w[i * b * s..(i + 1) * b * s],
+            );
+        }
+        // Sigma = G - C W.
+        let mut cw = vec![0.0; s * s];
+        matmul(&cm, &w, s, nch, s, &mut cw);
+        for (x, t) in g.iter_mut().zip(&cw) {
+            *x -= t;
+        }
+        // Rows equilibrated before the inversion, Sigma^{-1} = (D Sigma)^{-1} D: the border mixes
+        // momentum rows (entries ~ 1/dx^2) with gauge rows (~ 1/ny), and the singularity test of
+        // `invert` is relative to the largest entry.
+        let dr: Vec<f64> = g
+            .chunks_exact(s)
+            .map(|row| {
+                1.0 / row
+                    .iter()
+                    .fold(0.0f64, |m, v| m.max(v.abs()))
+                    .max(f64::MIN_POSITIVE)
+            })
+            .collect();
+        for (row, d) in g.chunks_exact_mut(s).zip(&dr) {
+            row.iter_mut().for_each(|v| *v *= d);
+        }
+        let mut sigma_inv = invert(g, s, what)?;
+        for row in sigma_inv.chunks_exact_mut(s) {
+            row.iter_mut().zip(&dr).for_each(|(v, d)| *v *= d);
+        }
+        let blocks = |a: &[f64]| -> Vec<f64> {
+            a.chunks_exact(bb)
+                .flat_map(|blk| to_col(blk, b, b))
+                .collect()
+        };
+        Ok(Self {
+            nx,
+            b,
+            s,
+            m: blocks(&m),
+            sinv: blocks(&sinv),
+            up: blocks(&up),
+            w: to_col(&w, nch, s),
+            c: to_col(&cm, s, nch),
+            sigma_inv: to_col(&sigma_inv, s, s),
+        })
+    }
+
+    /// Order of the matrix.
+    pub(crate) fn n(&self) -> usize {
+        (self.nx - 1) * self.b + self.s
+    }
+
+    /// Solves `A x = r` for two right-hand sides in place (`x0`, `x1`: length [`Self::n`]);
+    /// `scratch` holds `2 (b + s)` values.
+    pub(crate) fn solve2(&self, x0: &mut [f64], x1: &mut [f64], scratch: &mut Vec<f64>) {
+        let (b, s) = (self.b, self.s);
+        let nc = self.nx - 1;
+        let nch = nc * b;
+        let bb = b * b;
+        scratch.clear();
+        scratch.resize(2 * (b + s), 0.0);
+        let (t0, rest) = scratch.split_at_mut(b);
+        let (t1, rest) = rest.split_at_mut(b);
+        let (u0, u1) = rest.split_at_mut(s);
+        // Forward: z_i = r_i - M_i z_{i-1}.
+        for i in 1..nc {
+            let (h0, r0) = x0.split_at_mut(i * b);
+            let (h1, r1) = x1.split_at_mut(i * b);
+            gemv2_sub(
+                &self.m[i * bb..(i + 1) * bb],
+                b,
+                &h0[(i - 1) * b..],
+                &h1[(i - 1) * b..],
+                &mut r0[..b],
+                &mut r1[..b],
+            );
+        }
+        // Back: y_i = S_i^{-1} (z_i - U_i y_{i+1}).
+        for i in (0..nc).rev() {
+            let (h0, r0) = x0.split_at_mut((i + 1) * b);
+            let (h1, r1) = x1.split_at_mut((i + 1) * b);
+            let (z0, z1) = (&mut h0[i * b..], &mut h1[i * b..]);
+            if i + 1 < nc {
+                gemv2_sub(
+                    &self.up[i * bb..(i + 1) * bb],
+                    b,
+                    &r0[..b],
+                    &r1[..b],
+                    z0,
+                    z1,
+                );
+            }
+            t0.fill(0.0);
+            t1.fill(0.0);
+            gemv2_add(&self.sinv[i * bb..(i + 1) * bb], b, z0, z1, t0, t1);
+            z0.copy_from_slice(t0);
+            z1.copy_from_slice(t1);
+        }
+        // Border: x_b = Sigma^{-1} (r_b - C y).
+        {
+            let (y0, rb0) = x0.split_at_mut(nch);
+            let (y1, rb1) = x1.split_at_mut(nch);
+            gemv2_sub(&self.c, s, y0, y1, rb0, rb1);
+            u0.fill(0.0);
+            u1.fill(0.0);
+            gemv2_add(&self.sigma_inv, s, rb0, rb1, u0, u1);
+            rb0.copy_from_slice(u0);
+            rb1.copy_from_slice(u1);
+            // Chain: x_c = y - W x_b.
+            gemv2_sub(&self.w, nch, rb0, rb1, y0, y1);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A random bordered periodic block-tridiagonal matrix (diagonally weighted so that the
+    /// chain's Schur complements are regular, with pressure-like zero diagonal entries inside
+    /// the blocks as in the Stokes blocks), solved against the dense LU of the same matrix.
+    #[test]
+    fn solves_a_bordered_periodic_block_tridiagonal_system() {
+        let (nx, b, e) = (7, 5, 3);
+        let n = nx * b + e;
+        let mut rng = capsule_test_support::Rng(20_261_218);
+        let mut entries = Vec::new();
+        let mut dense = vec![0.0; n * n];
+        let mut push = |r: usize, c: usize, v: f64, entries: &mut Vec<Entry>| {
+            entries.push((r, c, v));
+            dense[r * n + c] += v;
+        };
+        for i in 0..nx {
+            for oi in 0..b {
+                let r = i * b + oi;
+                for di in [nx - 1, 0, 1] {
+                    let j = (i + di) % nx;
+                    for oj in 0..b {
+                        let c = j * b + oj;
+                        let mut v = 0.3 * rng.symmetric();
+                        if r == c {
+                            // One "pressure" unknown per column without a diagonal entry.
+                            v = if oi == b - 1 { 0.0 } else { 4.0 + v };
+                        }
+                        if v != 0.0 {
+                            push(r, c, v, &mut entries);
+                        }
+                    }
+                }
+                for k in 0..e {
+                    push(r, nx * b + k, 0.2 * rng.symmetric(), &mut entries);
+                    push(nx * b + k, r, 0.2 * rng.symmetric(), &mut entries);
+                }
+            }
+        }
+        for k in 0..e {
+            push(
+                nx * b + k,
+                nx * b + k,
+                1.0 + 0.1 * rng.symmetric(),
+                &mut entries,
+            );
+        }
+        // A duplicate entry is summed.
+        push(3, 4, 0.05, &mut entries);
+        let f = BlockCyclic::factor(nx, b, e, &entries, "test").unwrap();
+        assert_eq!(f.n(), n);
+        let r0: Vec<f64> = (0..n).map(|_| rng.symmetric()).collect();
+        let r1: Vec<f64> = (0..n).map(|_| rng.symmetric()).collect();
+        let mut x0 = r0.clone();
+        let mut x1 = r1.clone();
+        f.solve2(&mut x0, &mut x1, &mut Vec::new());
+        // Residual of the f64 solution in f64 against the assembled matrix.
+        for (x, r) in [(&x0, &r0), (&x1, &r1)] {
+            let mut worst = 0.0f64;
+            for i in 0..n {
+                let ax: f64 = (0..n).map(|j| dense[i * n + j] * x[j]).sum();
+                worst = worst.max((ax - r[i]).abs());
+            }
+            let scale = r.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            assert!(worst < 1e-12 * scale, "residual {worst:.2e}");
+        }
+    }
+}
