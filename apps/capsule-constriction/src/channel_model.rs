@@ -154,6 +154,25 @@ impl VelocityModel for ChannelModel {
                 self.split.wall_velocity().len()
             ),
         ];
+        let solver = self.split.global();
+        if let Some((kind, bytes)) = solver.preconditioner_choice() {
+            let budget = solver.params().preconditioner_memory;
+            v.push(match kind {
+                channel_stokes::MappedPreconditioner::FiniteDifference => format!(
+                    "global solve preconditioner: finite differences per spanwise wavenumber \
+                     ({:.2} GB of factors, within resolution.preconditioner_memory_gb = {})",
+                    bytes / 1e9,
+                    budget / 1e9
+                ),
+                channel_stokes::MappedPreconditioner::FlatMeanGap => format!(
+                    "global solve preconditioner: flat channel at the mean gap (the \
+                     finite-difference factors would take {:.2} GB > \
+                     resolution.preconditioner_memory_gb = {}; 2-5x the iterations)",
+                    bytes / 1e9,
+                    budget / 1e9
+                ),
+            });
+        }
         v.extend(self.mech.describe());
         v
     }

@@ -125,6 +125,7 @@ fn channel_solver_params(scene: &Scene) -> ChannelSolverParams {
         // 1e-7, standard 1e-8, paper 1e-9): far below the solve's own error, ~20x cheaper than
         // the exact sum at the paper grid (docs/performance.md, channel-stokes).
         interpolation: Interpolation::Nufft { tol: 1e-3 * r.rtol },
+        preconditioner_memory: r.preconditioner_memory_gb * 1e9,
         ..Default::default()
     }
 }
@@ -157,9 +158,10 @@ fn background_flow(
             bp.nx *= 2;
         }
         bp.tol = bp.tol.min(1e-8);
-        // A one-off solve on a grid 8x the run's: the flat preconditioner (the sparse factors
-        // of the finite-difference one grow faster than their estimate on such grids: more
-        // than 8 GB for S4's 384 x 33 background).
+        // A one-off solve: the flat preconditioner. The finite-difference one needs 3x fewer
+        // iterations but its build costs more than they save (S4's draft background 192 x 33
+        // x 1 at 1e-8: 2.44 s with it, of which 1.43 s build, against 1.16 s flat;
+        // docs/performance.md).
         bp.preconditioner = channel_stokes::MappedPreconditioner::FlatMeanGap;
     }
     Ok(ChannelSolver::new(channel.clone(), bp)?.background(u)?.0)

@@ -190,6 +190,13 @@ fn negative_or_zero_ca_is_rejected_with_range() {
         "{msg}"
     );
     assert_eq!(invalid_key(preset("shear", &["flow.ca=0"])), "flow.ca");
+    let msg = preset("S4", &["resolution.preconditioner_memory_gb=-1"])
+        .unwrap_err()
+        .to_string();
+    assert!(
+        msg.contains("resolution.preconditioner_memory_gb") && msg.contains(">= 0"),
+        "{msg}"
+    );
 }
 
 #[test]
@@ -308,7 +315,7 @@ fn bending_law_key_defaults_to_linear_isotropic_and_rejects_unknown_laws() {
 
 /// Every key of the schema, written out: the resolved scene must state
 /// each one explicitly, whatever the preset and the fidelity.
-const SCENE_KEYS: [&str; 59] = [
+const SCENE_KEYS: [&str; 60] = [
     "base",
     "capsule.radius",
     "capsule.x",
@@ -364,6 +371,7 @@ const SCENE_KEYS: [&str; 59] = [
     "resolution.global_ny",
     "resolution.global_nz",
     "resolution.integrator",
+    "resolution.preconditioner_memory_gb",
     "resolution.rtol",
     "resolution.sh_degree",
     "resolution.unbounded_split",
@@ -414,10 +422,12 @@ fn a_stored_scene_without_a_later_key_loads_with_its_default() {
     let res = v["resolution"].as_object_mut().unwrap();
     res.remove("wall_skip_distance");
     res.remove("unbounded_split");
+    res.remove("preconditioner_memory_gb");
     v["membrane"].as_object_mut().unwrap().remove("bending");
     let old: Scene = serde_json::from_value(v.clone()).unwrap();
     assert_eq!(old, s);
     assert_eq!(old.resolution.wall_skip_distance, 2.0);
+    assert_eq!(old.resolution.preconditioner_memory_gb, 4.0);
     assert!(!old.resolution.unbounded_split);
     // Standard fidelity without `sh_degree`: p = 16 (the standard preset's degree).
     v["fidelity"] = "standard".into();
@@ -473,6 +483,28 @@ fn the_model_reads_the_resolved_resolution() {
         .join("\n");
     assert!(
         d.contains("degree p = 6, grid 98 points, dealias x3"),
+        "{d}"
+    );
+}
+
+#[test]
+fn the_log_names_the_global_preconditioner_and_its_memory() {
+    // S4 at draft: grid 96 x 17 x 24, 12 spanwise blocks of 40 nx (4 ny)^2 bytes = 0.213 GB of
+    // factors, within the default 4 GB; a budget below it gives the flat preconditioner.
+    let describe = |sets: &[&str]| {
+        capsule_constriction::physics::build_model(&preset("S4", sets).unwrap())
+            .unwrap()
+            .describe()
+            .join("\n")
+    };
+    let d = describe(&[]);
+    assert!(
+        d.contains("preconditioner: finite differences") && d.contains("0.21 GB"),
+        "{d}"
+    );
+    let d = describe(&["resolution.preconditioner_memory_gb=0.2"]);
+    assert!(
+        d.contains("preconditioner: flat channel") && d.contains("0.21 GB > "),
         "{d}"
     );
 }

@@ -24,9 +24,9 @@
 //! `x_chain = y - W x_border`. Storage: `M_i`, `S_i^{-1}`, `U_i` per column plus the dense
 //! `W` and `C` (`n_chain x s` each), about `5 nx b^2` entries, where a general sparse LU of the
 //! same matrix needs about 8 (and repacks its panels at every solve). The factorization is done
-//! in `f64`; the stored blocks are rounded to `f64` (the preconditioner's precision, module
-//! `mapped_fd`), column-major, so that the solve is a sequence of vectorizable column updates
-//! applied to two right-hand sides in one pass.
+//! and stored in `f64` (single-precision blocks were measured and dropped, docs/performance.md),
+//! column-major, so that the solve is a sequence of vectorizable column updates applied to two
+//! right-hand sides in one pass.
 //!
 //! No pivoting across columns means a column's Schur complement `S_i` must be invertible: a
 //! singular or tiny pivot inside one is reported as [`ChannelError::SingularSystem`].

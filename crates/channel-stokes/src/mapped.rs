@@ -543,15 +543,7 @@ impl Mapped {
         field: &mut ChannelField,
     ) -> Result<SolveInfo, ChannelError> {
         self.parallel = params.parallel;
-        // Finite differences unless their factors would exceed the memory budget.
-        let wanted = match params.preconditioner {
-            MappedPreconditioner::FiniteDifference
-                if MappedFd::estimated_bytes(grid) > FD_MEMORY_BUDGET =>
-            {
-                MappedPreconditioner::FlatMeanGap
-            }
-            k => k,
-        };
+        let wanted = effective_preconditioner(grid, params);
         if wanted != self.kind {
             if wanted == MappedPreconditioner::FiniteDifference && self.fd.is_none() {
                 self.fd = Some(Box::new(MappedFd::new(grid, &eng.modes.kx, &eng.modes.kz)?));
@@ -626,11 +618,21 @@ impl Mapped {
     }
 }
 
-/// Largest estimated factor memory of the finite-difference preconditioner
-/// ([`MappedFd::estimated_bytes`]); above it the flat preconditioner is used. R6 at
-/// 144 x 17 x 24 (estimate 0.8 GB, measured +0.74 GiB resident) fits; the driver's background
-/// grids (4x in `x`, 2x across the gap, `nz = 1`) of R6 (1.0 GB) and the paper grid do not.
-const FD_MEMORY_BUDGET: f64 = 0.9e9;
+/// The preconditioner a solve on `grid` uses: the one asked for, except finite differences
+/// whose factors would exceed [`ChannelSolverParams::preconditioner_memory`] (then the flat one).
+pub(crate) fn effective_preconditioner(
+    grid: &Grid,
+    params: &ChannelSolverParams,
+) -> MappedPreconditioner {
+    match params.preconditioner {
+        MappedPreconditioner::FiniteDifference
+            if MappedFd::estimated_bytes(grid) > params.preconditioner_memory =>
+        {
+            MappedPreconditioner::FlatMeanGap
+        }
+        k => k,
+    }
+}
 
 /// Krylov iterations spent on `psi` (once per solver).
 const PSI_ITERATIONS: usize = 60;

@@ -120,16 +120,14 @@ fn alt(j: usize) -> f64 {
 
 impl MappedFd {
     /// Estimated bytes of the factors for `grid`, the budget rule that chooses this
-    /// preconditioner (module `mapped`): `100 (4 ny)^2` bytes per `x` column and block, from the
-    /// measured +743 MiB of R6 at 144 x 17 x 24 with the general sparse LU this module used
-    /// before. The block elimination stores about `5 (4 ny)^2` `f64` entries per column and
-    /// block (40 bytes x `(4 ny)^2`), so the estimate is now 2.5x high; it is kept so that every
-    /// grid keeps the preconditioner it had (a larger budget is a measured change to make).
+    /// preconditioner (module `mapped`, [`crate::ChannelSolverParams::preconditioner_memory`]):
+    /// the block elimination stores about `5 nx (4 ny)^2` `f64` entries per block (module
+    /// `blockcyclic`), so `40 nx (4 ny)^2` bytes per block.
     pub fn estimated_bytes(grid: &Grid) -> f64 {
         let nzc = grid.nz / 2 + 1;
         let blocks = if grid.nz > 1 { nzc - 1 } else { 1 };
         let nb = (4 * grid.ny) as f64;
-        100.0 * blocks as f64 * grid.nx as f64 * nb * nb
+        40.0 * blocks as f64 * grid.nx as f64 * nb * nb
     }
 
     /// Assembles and factors the blocks of every `kz` of `grid` (a `z`-periodic channel).

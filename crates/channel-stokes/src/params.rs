@@ -32,6 +32,10 @@ pub struct ChannelSolverParams {
     pub parallel: bool,
     /// Right preconditioner of the deformed `z`-periodic channel's Krylov solve.
     pub preconditioner: MappedPreconditioner,
+    /// Largest memory (bytes) the finite-difference preconditioner's factors may take, estimated
+    /// as `40 nx (4 ny)^2` bytes per spanwise block (`nz / 2` blocks, one for `nz = 1`); a grid
+    /// whose factors would need more gets [`MappedPreconditioner::FlatMeanGap`] instead.
+    pub preconditioner_memory: f64,
 }
 
 /// Right preconditioner of the deformed `z`-periodic channel (the duct keeps its flat one).
@@ -45,6 +49,9 @@ pub enum MappedPreconditioner {
     /// The flat channel's per-mode direct solve at the mean gap (no metric terms).
     FlatMeanGap,
 }
+
+/// Default of [`ChannelSolverParams::preconditioner_memory`].
+pub const PRECONDITIONER_MEMORY: f64 = 4e9;
 
 impl Default for ChannelSolverParams {
     fn default() -> Self {
@@ -60,6 +67,7 @@ impl Default for ChannelSolverParams {
             warm_start: true,
             parallel: false,
             preconditioner: MappedPreconditioner::default(),
+            preconditioner_memory: PRECONDITIONER_MEMORY,
         }
     }
 }

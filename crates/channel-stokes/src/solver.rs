@@ -6,7 +6,7 @@ use crate::engine::FlatEngine;
 use crate::field::{ChannelField, Interpolation};
 use crate::grid::Grid;
 use crate::mapped::Mapped;
-use crate::params::{ChannelSolverParams, SolveInfo};
+use crate::params::{ChannelSolverParams, MappedPreconditioner, SolveInfo};
 use crate::{ChannelError, spread};
 use channel_geometry::{Channel, Spanwise};
 use ggem_stokes::{GgemError, GlobalSolver, PointForces};
@@ -167,6 +167,23 @@ impl ChannelSolver {
             Backend::Channel {
                 mapped: Some(m), ..
             } => m.fd_build(),
+            _ => None,
+        }
+    }
+
+    /// The right preconditioner a deformed `z`-periodic channel's solve uses, with the
+    /// finite-difference factors' estimated bytes (the memory rule of
+    /// [`ChannelSolverParams::preconditioner_memory`]); `None` for straight walls (a direct
+    /// solve) and for the duct (its flat preconditioner).
+    pub fn preconditioner_choice(&self) -> Option<(MappedPreconditioner, f64)> {
+        match &self.backend {
+            Backend::Channel {
+                mapped: Some(_), ..
+            } => {
+                let bytes = crate::mapped_fd::MappedFd::estimated_bytes(&self.grid);
+                let kind = crate::mapped::effective_preconditioner(&self.grid, &self.params);
+                Some((kind, bytes))
+            }
             _ => None,
         }
     }

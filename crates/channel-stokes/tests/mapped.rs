@@ -459,13 +459,22 @@ fn preset_iterations(name: &str, nx: usize, tol: f64, kind: MappedPreconditioner
             [0.3 * g, -0.5 * g * x[1].signum(), 0.1 * g * x[2]]
         }
     };
+    let env = |k: &str, d: usize| {
+        std::env::var(k)
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(d)
+    };
+    let (ny, nz) = (env("MAPPED_NY", 17), env("MAPPED_NZ", 24));
     let p = ChannelSolverParams {
         nx,
-        ny: 17,
-        nz: 24,
+        ny,
+        nz,
         tol,
         max_iter: 300,
         preconditioner: kind,
+        // The measurement compares the two preconditioners on every grid asked for.
+        preconditioner_memory: f64::INFINITY,
         ..Default::default()
     };
     let mut s = ChannelSolver::new(ch, p).unwrap();
@@ -475,7 +484,7 @@ fn preset_iterations(name: &str, nx: usize, tol: f64, kind: MappedPreconditioner
     let t_bg = t.elapsed();
     if let Some((nnz, secs)) = s.preconditioner_build() {
         eprintln!(
-            "{name} {nx}x17x24: preconditioner {nnz} assembled nonzeros, built in {secs:.2} s, resident memory +{:.0} MiB over the first solve",
+            "{name} {nx}x{ny}x{nz}: preconditioner {nnz} assembled nonzeros, built in {secs:.2} s, resident memory +{:.0} MiB over the first solve",
             rss_mib() - rss0
         );
     }
@@ -489,7 +498,7 @@ fn preset_iterations(name: &str, nx: usize, tol: f64, kind: MappedPreconditioner
     let warm = solved(s.solve(0.0));
     let t_warm = t.elapsed();
     eprintln!(
-        "{name} {nx}x17x24 {kind:?} tol {tol:.0e}: background {} its ({t_bg:.2?}, incl. setup and null vector), bump cold {} its ({t_cold:.2?}), warm {} its ({t_warm:.2?})",
+        "{name} {nx}x{ny}x{nz} {kind:?} tol {tol:.0e}: background {} its ({t_bg:.2?}, incl. setup and null vector), bump cold {} its ({t_cold:.2?}), warm {} its ({t_warm:.2?})",
         bg.iterations, cold.iterations, warm.iterations
     );
     [bg.iterations, cold.iterations, warm.iterations]

@@ -97,6 +97,8 @@ pub struct ResolutionFile {
     pub global_lag: Option<super::GlobalLagKind>,
     /// Skip the wall correction while the capsule is farther than this from every wall.
     pub wall_skip_distance: Option<f64>,
+    /// Memory (GB) the global solver's finite-difference preconditioner may take.
+    pub preconditioner_memory_gb: Option<f64>,
     /// Unbounded scenes: use the GGEM split instead of the plain free-space Stokeslet.
     pub unbounded_split: Option<bool>,
     /// Time integrator: `explicit` or `imex`.

@@ -75,6 +75,8 @@ impl Fidelity {
                 super::GlobalLagKind::Hold
             },
             wall_skip_distance: 2.0,
+            // The paper grid's factors on S4 take 2.85 GB (docs/performance.md).
+            preconditioner_memory_gb: 4.0,
             unbounded_split: false,
             integrator: super::IntegratorKind::Explicit,
         }

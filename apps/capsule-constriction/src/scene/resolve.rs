@@ -67,6 +67,9 @@ fn resolve_resolution(
         global_every: r.global_every.unwrap_or(f.global_every),
         global_lag: r.global_lag.unwrap_or(f.global_lag),
         wall_skip_distance: r.wall_skip_distance.unwrap_or(f.wall_skip_distance),
+        preconditioner_memory_gb: r
+            .preconditioner_memory_gb
+            .unwrap_or(f.preconditioner_memory_gb),
         unbounded_split: r.unbounded_split.unwrap_or(f.unbounded_split),
         integrator: r.integrator.unwrap_or(f.integrator),
     }

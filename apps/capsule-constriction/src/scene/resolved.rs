@@ -93,6 +93,10 @@ pub struct ResolutionConfig {
     pub global_lag: super::GlobalLagKind,
     /// Skip the wall correction while the capsule is farther than this from every wall.
     pub wall_skip_distance: f64,
+    /// Memory (GB, 1e9 bytes) the finite-difference preconditioner of a constricted
+    /// z-periodic channel may take (estimated `40 nx (4 ny)^2 nz/2` bytes); above it the global
+    /// solve uses the flat one (2-5x the iterations; docs/performance.md).
+    pub preconditioner_memory_gb: f64,
     /// Unbounded scenes: use the GGEM split (local + free-space smooth part, which
     /// `global_every` can lag) instead of the plain free-space Stokeslet.
     pub unbounded_split: bool,

@@ -93,6 +93,14 @@ impl Scene {
                 "1 ..= 100",
             ));
         }
+        let pm = r.preconditioner_memory_gb;
+        if !(pm.is_finite() && pm >= 0.0) {
+            return Err(DriverError::invalid(
+                "resolution.preconditioner_memory_gb",
+                pm,
+                "finite, >= 0 (0: always the flat preconditioner)",
+            ));
+        }
         let ws = r.wall_skip_distance;
         if !(ws.is_finite() && ws >= 0.0) {
             return Err(DriverError::invalid(
