@@ -85,9 +85,16 @@ impl Fidelity {
     /// One line on what the preset is for.
     pub fn describe(self) -> &'static str {
         match self {
-            Fidelity::Draft => "fastest; right qualitative physics, a few % error in deformation",
-            Fidelity::Standard => "converged to ~1% in the deformation measures",
-            Fidelity::Paper => "the reference study's resolution (p = 24, 25 x 50 points)",
+            // Measured on S4 passages (docs/results/study, "The trade study").
+            Fidelity::Draft => {
+                "fastest; S4 against standard (both unlagged): <= 0.2 % at Ca 0.3 on the headline observables, at Ca 0.6 throat gap and peak tension 2-3 %, the rest <= 0.5 %; the once-per-step lag adds <= 0.3 %"
+            }
+            Fidelity::Standard => {
+                "4-5x draft's CPU (S4 passage ~20 min on 2 cores); its own error against paper not yet measured"
+            }
+            Fidelity::Paper => {
+                "the reference study's resolution (p = 24, 25 x 50 points); a passage takes hours (not yet run)"
+            }
         }
     }
 }
