@@ -84,32 +84,18 @@ fn to_col(a: &[f64], n: usize, m: usize) -> Vec<f64> {
     out
 }
 
-/// `y (n) += A x` for a column-major `n x m` block `a`, two right-hand sides at once.
+/// `y (n) += sign A x` for a column-major `n x m` block `a`, two right-hand sides at once
+/// (`sign = -1.0` subtracts, bitwise as `y -= A x`: `c (-u) = -(c u)` exactly).
 #[inline]
-fn gemv2_add(a: &[f64], n: usize, x0: &[f64], x1: &[f64], y0: &mut [f64], y1: &mut [f64]) {
+fn gemv2(a: &[f64], n: usize, sign: f64, x: [&[f64]; 2], y0: &mut [f64], y1: &mut [f64]) {
     for (j, col) in a.chunks_exact(n).enumerate() {
-        let (u, v) = (x0[j], x1[j]);
+        let (u, v) = (sign * x[0][j], sign * x[1][j]);
         if u == 0.0 && v == 0.0 {
             continue;
         }
         for ((p, q), &c) in y0.iter_mut().zip(y1.iter_mut()).zip(col) {
             *p += c * u;
             *q += c * v;
-        }
-    }
-}
-
-/// `y (n) -= A x`, as [`gemv2_add`].
-#[inline]
-fn gemv2_sub(a: &[f64], n: usize, x0: &[f64], x1: &[f64], y0: &mut [f64], y1: &mut [f64]) {
-    for (j, col) in a.chunks_exact(n).enumerate() {
-        let (u, v) = (x0[j], x1[j]);
-        if u == 0.0 && v == 0.0 {
-            continue;
-        }
-        for ((p, q), &c) in y0.iter_mut().zip(y1.iter_mut()).zip(col) {
-            *p -= c * u;
-            *q -= c * v;
         }
     }
 }
@@ -282,11 +268,11 @@ impl BlockCyclic {
         for i in 1..nc {
             let (h0, r0) = x0.split_at_mut(i * b);
             let (h1, r1) = x1.split_at_mut(i * b);
-            gemv2_sub(
+            gemv2(
                 &self.m[i * bb..(i + 1) * bb],
                 b,
-                &h0[(i - 1) * b..],
-                &h1[(i - 1) * b..],
+                -1.0,
+                [&h0[(i - 1) * b..], &h1[(i - 1) * b..]],
                 &mut r0[..b],
                 &mut r1[..b],
             );
@@ -297,18 +283,18 @@ impl BlockCyclic {
             let (h1, r1) = x1.split_at_mut((i + 1) * b);
             let (z0, z1) = (&mut h0[i * b..], &mut h1[i * b..]);
             if i + 1 < nc {
-                gemv2_sub(
+                gemv2(
                     &self.up[i * bb..(i + 1) * bb],
                     b,
-                    &r0[..b],
-                    &r1[..b],
+                    -1.0,
+                    [&r0[..b], &r1[..b]],
                     z0,
                     z1,
                 );
             }
             t0.fill(0.0);
             t1.fill(0.0);
-            gemv2_add(&self.sinv[i * bb..(i + 1) * bb], b, z0, z1, t0, t1);
+            gemv2(&self.sinv[i * bb..(i + 1) * bb], b, 1.0, [z0, z1], t0, t1);
             z0.copy_from_slice(t0);
             z1.copy_from_slice(t1);
         }
@@ -316,14 +302,14 @@ impl BlockCyclic {
         {
             let (y0, rb0) = x0.split_at_mut(nch);
             let (y1, rb1) = x1.split_at_mut(nch);
-            gemv2_sub(&self.c, s, y0, y1, rb0, rb1);
+            gemv2(&self.c, s, -1.0, [y0, y1], rb0, rb1);
             u0.fill(0.0);
             u1.fill(0.0);
-            gemv2_add(&self.sigma_inv, s, rb0, rb1, u0, u1);
+            gemv2(&self.sigma_inv, s, 1.0, [rb0, rb1], u0, u1);
             rb0.copy_from_slice(u0);
             rb1.copy_from_slice(u1);
             // Chain: x_c = y - W x_b.
-            gemv2_sub(&self.w, nch, rb0, rb1, y0, y1);
+            gemv2(&self.w, nch, -1.0, [rb0, rb1], y0, y1);
         }
     }
 }
