@@ -103,7 +103,7 @@ mod spread;
 pub use error::ChannelError;
 pub use field::{ChannelField, Interpolation};
 pub use grid::Grid;
-pub use params::{ChannelSolverParams, MappedPreconditioner, SolveInfo};
+pub use params::{ChannelSolverParams, MappedPreconditioner, PRECONDITIONER_MEMORY, SolveInfo};
 pub use solver::ChannelSolver;
 pub use spread::cutoff_s;
 

@@ -174,7 +174,7 @@ impl MappedFd {
                 if nz > 1 && q == nzc - 1 {
                     return Ok(None);
                 }
-                let (_, entries) = geo.assemble(q == 0, k);
+                let entries = geo.assemble(q == 0, k);
                 let extra = if q == 0 { MEAN_EXTRA } else { 0 };
                 let f = BlockCyclic::factor(nx, 4 * ny, extra, &entries, "finite-difference block")
                     .map_err(|e| ChannelError::Preconditioner {
@@ -393,11 +393,10 @@ struct Geometry<'a> {
 
 impl Geometry<'_> {
     /// Triplets of the block at spanwise wavenumber `kz` (`mean`: the `kz = 0` block with its
-    /// pressure gradient, flux rows and bordering). Returns the order and the merged entries.
-    fn assemble(&self, mean: bool, kz: f64) -> (usize, Vec<Entry>) {
+    /// pressure gradient, flux rows and bordering), duplicates merged.
+    fn assemble(&self, mean: bool, kz: f64) -> Vec<Entry> {
         let (nx, ny, dx) = (self.nx, self.ny, self.dx);
         let nb = 4 * nx * ny;
-        let n = if mean { nb + MEAN_EXTRA } else { nb };
         let mut e: Vec<(usize, usize, f64)> = Vec::new();
         let (d1, d2) = (self.d1, self.d2);
         let up = |i: usize| (i + 1) % nx;
@@ -519,6 +518,6 @@ impl Geometry<'_> {
             }
         }
         merged.retain(|t| t.2 != 0.0);
-        (n, merged)
+        merged
     }
 }

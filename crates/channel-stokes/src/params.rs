@@ -42,8 +42,9 @@ pub struct ChannelSolverParams {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum MappedPreconditioner {
     /// Per spanwise wavenumber, a direct solve (block elimination along the periodic `x` line)
-    /// of the mapped operator discretized by second-order differences in `x` on a staggered grid (Chebyshev in `eta`, the same metric, wall, flux
-    /// and gauge rows), factored once per solver (docs/method.md).
+    /// of the mapped operator discretized by second-order differences in `x` on a staggered
+    /// grid (Chebyshev in `eta`, the same metric, wall, flux and gauge rows), factored once per
+    /// solver (docs/method.md).
     #[default]
     FiniteDifference,
     /// The flat channel's per-mode direct solve at the mean gap (no metric terms).

@@ -75,8 +75,9 @@ impl Fidelity {
                 super::GlobalLagKind::Hold
             },
             wall_skip_distance: 2.0,
-            // The paper grid's factors on S4 take 2.85 GB (docs/performance.md).
-            preconditioner_memory_gb: 4.0,
+            // The solver's default, 4 GB: the paper grid's factors on S4 take 2.85 GB
+            // (docs/performance.md).
+            preconditioner_memory_gb: channel_stokes::PRECONDITIONER_MEMORY / 1e9,
             unbounded_split: false,
             integrator: super::IntegratorKind::Explicit,
         }

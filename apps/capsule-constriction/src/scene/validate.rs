@@ -23,6 +23,17 @@ impl Scene {
         pos("geometry.length", g.length)?;
         pos("geometry.depth", g.depth)?;
         pos("geometry.height", g.height)?;
+        let non_negative = |key: &str, v: f64, note: &str| -> Result<(), DriverError> {
+            if v.is_finite() && v >= 0.0 {
+                Ok(())
+            } else {
+                Err(DriverError::invalid(
+                    key,
+                    v,
+                    format!("a finite number >= 0{note}"),
+                ))
+            }
+        };
         if !(self.membrane.skalak_c.is_finite() && self.membrane.skalak_c > 0.0) {
             return Err(DriverError::invalid(
                 "membrane.skalak_c",
@@ -30,13 +41,7 @@ impl Scene {
                 "a finite number > 0 (C = 1 in the reference study)",
             ));
         }
-        if !(self.membrane.cb.is_finite() && self.membrane.cb >= 0.0) {
-            return Err(DriverError::invalid(
-                "membrane.cb",
-                self.membrane.cb,
-                "a finite number >= 0 (0 switches bending off)",
-            ));
-        }
+        non_negative("membrane.cb", self.membrane.cb, " (0 switches bending off)")?;
         let rr = self.membrane.reference_radius;
         if !(rr.is_finite() && rr > 0.0 && rr <= self.capsule.radius) {
             return Err(DriverError::invalid(
@@ -93,22 +98,12 @@ impl Scene {
                 "1 ..= 100",
             ));
         }
-        let pm = r.preconditioner_memory_gb;
-        if !(pm.is_finite() && pm >= 0.0) {
-            return Err(DriverError::invalid(
-                "resolution.preconditioner_memory_gb",
-                pm,
-                "finite, >= 0 (0: always the flat preconditioner)",
-            ));
-        }
-        let ws = r.wall_skip_distance;
-        if !(ws.is_finite() && ws >= 0.0) {
-            return Err(DriverError::invalid(
-                "resolution.wall_skip_distance",
-                ws,
-                "a finite number >= 0",
-            ));
-        }
+        non_negative(
+            "resolution.preconditioner_memory_gb",
+            r.preconditioner_memory_gb,
+            " (0: always the flat preconditioner)",
+        )?;
+        non_negative("resolution.wall_skip_distance", r.wall_skip_distance, "")?;
         pos("protocol.hold_tol", self.protocol.hold_tol)?;
         pos("protocol.hold_max_time", self.protocol.hold_max_time)?;
         pos("protocol.t_end", self.protocol.t_end)?;
