@@ -372,7 +372,9 @@ mod tests {
         let mut x0 = r0.clone();
         let mut x1 = r1.clone();
         f.solve2(&mut x0, &mut x1, &mut Vec::new());
-        // Residual of the f64 solution in f64 against the assembled matrix.
+        // Residual of the f64 solution in f64 against the assembled matrix. Bound: a stable
+        // elimination leaves n eps = 38 x 2.2e-16 = 8e-15 times |A| |x| / |r|; measured 1.4e-14
+        // of |r|, so 1e-12 leaves 70x; a sign slip in the border update (C y added) gives 5.8.
         for (x, r) in [(&x0, &r0), (&x1, &r1)] {
             let mut worst = 0.0f64;
             for i in 0..n {
