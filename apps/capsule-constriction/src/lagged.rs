@@ -62,6 +62,22 @@ impl RefreshRule {
         }
     }
 
+    /// The rule the models carry the global part by between solves: the scene's
+    /// `global_lag`, except under "every stage", where the only evaluations without a solve are
+    /// the output rows' and sections' (at times inside the last step): those take `linear`,
+    /// the last two stage solves (the step's last two stages) extrapolated to the row's time,
+    /// an error second order in the step. Held, a row would get the global part of the step's
+    /// end, an error first order in the step: `V_cap(0)` 0.19 % above the capsule's actual
+    /// `dx_c/dt` on the standard S4 passage at `Ca = 0.3` (docs/performance.md, "The lagged
+    /// global part"). The trajectory is the same either way: every stage solves.
+    pub fn model_lag(&self) -> GlobalLagKind {
+        if self.every_stage {
+            GlobalLagKind::Linear
+        } else {
+            self.lag
+        }
+    }
+
     /// Whether the step after `accepted` accepted steps recomputes its first stage with a
     /// fresh global solve (instead of reusing the last step's final stage).
     pub fn at_step(&self, accepted: u64) -> bool {

@@ -28,6 +28,7 @@ use ggem_stokes::{FreeSpace, SplitParams, SplitPlan};
 use std::sync::Arc;
 
 use crate::error::DriverError;
+use crate::lagged::RefreshRule;
 use crate::model::VelocityModel;
 use crate::scene::{FlowKind, GeometryKind, Scene};
 
@@ -67,7 +68,9 @@ impl ShearModel {
             let ws = single.workspace();
             FreeSpaceFluid::Direct(Box::new((single, ws)))
         };
-        Ok(ShearModel::assemble(mech, fluid, gdot).with_global_lag(scene.resolution.global_lag))
+        let r = &scene.resolution;
+        let lag = RefreshRule::new(r.global_every, r.global_lag).model_lag();
+        Ok(ShearModel::assemble(mech, fluid, gdot).with_global_lag(lag))
     }
 }
 
@@ -91,7 +94,7 @@ impl ChannelModel {
             .with_wall_skip_distance(r.wall_skip_distance)?;
         Ok(
             ChannelModel::assemble(mech, split, background, channel, flat, u)
-                .with_global_lag(r.global_lag),
+                .with_global_lag(RefreshRule::new(r.global_every, r.global_lag).model_lag()),
         )
     }
 }

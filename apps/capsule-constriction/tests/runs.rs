@@ -259,6 +259,55 @@ fn lag_errors(rate: f64, variants: &[(&str, &str)]) -> Vec<(f64, f64)> {
     res.iter().map(|(e, r)| (rms(e), *r)).collect()
 }
 
+/// Largest error of the rows' `V_cap` against the drift's closed form, for the mock whose
+/// drift is the global part, in an unlagged run (every stage solves), the rows carrying it by
+/// `lag` between solves.
+fn unlagged_row_velocity_error(lag: capsule_constriction::scene::GlobalLagKind) -> f64 {
+    let s = scene(
+        "S4",
+        &[
+            "output.vtk_every=0",
+            "resolution.sh_degree=6",
+            "protocol.hold=false",
+            "protocol.x_end=-4",
+            "resolution.dt_max=0.05",
+        ],
+    );
+    let d = tmpdir(&format!("rowvel{lag:?}"));
+    let mut m = RadialRelaxation::new(2.0, 1.1, [s.capsule.x, 0.0, 0.0], [1.0, 0.0, 0.0]);
+    m.drift_omega = 1.3;
+    m.lagged_drift = true;
+    m.lag_linear = lag == capsule_constriction::scene::GlobalLagKind::Linear;
+    run_scene(&s, Box::new(m), &opts(&d, None)).unwrap();
+    let ck = read_checkpoint(&d).unwrap();
+    let _ = std::fs::remove_dir_all(&d);
+    // The radial relaxation averages out of the centroid velocity: V_cap = 1 + sin(1.3 t) / 2.
+    ck.rows
+        .iter()
+        .map(|r| (r.v_cap - (1.0 + 0.5 * (1.3 * r.t).sin())).abs())
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn rows_of_an_unlagged_run_interpolate_the_global_part() {
+    // Every stage solves, so the only evaluations without a solve are the output rows' (at
+    // times inside the last step). Holding the last solve gives a row the global part of the
+    // step's end, an error first order in the step (0.19 % on V_cap(0) of the standard S4
+    // passage at Ca 0.3); the rule the driver gives the models under "every stage"
+    // (`RefreshRule::model_lag`) extrapolates the step's last two stage solves, second order.
+    // Measured (steps <= 0.05): held 3.1e-2, the driver's rule 1.8e-3.
+    use capsule_constriction::lagged::RefreshRule;
+    use capsule_constriction::scene::GlobalLagKind;
+    let rule = RefreshRule::new(1, GlobalLagKind::Hold).model_lag();
+    let (held, driver) = (
+        unlagged_row_velocity_error(GlobalLagKind::Hold),
+        unlagged_row_velocity_error(rule),
+    );
+    eprintln!("row V_cap error: held {held:.3e}, the driver's rule {driver:.3e}");
+    assert!(held > 1e-3, "the test lost its sensitivity: {held:.3e}");
+    assert!(driver < held / 4.0, "held {held:.3e}, driver {driver:.3e}");
+}
+
 #[test]
 fn lagged_global_part_error_grows_with_the_lag() {
     // Drift modulated at omega = 1.3 as the "global" part, frozen over `global_every` steps.
