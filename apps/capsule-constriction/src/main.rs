@@ -313,8 +313,12 @@ fn real_main() -> anyhow::Result<()> {
                 let lag =
                     capsule_constriction::lagged::RefreshRule::new(r.global_every, r.global_lag)
                         .summary();
+                let step = match r.integrator {
+                    capsule_constriction::scene::IntegratorKind::Explicit => "explicit step",
+                    capsule_constriction::scene::IntegratorKind::Imex => "IMEX step",
+                };
                 println!(
-                    "  {:9} p = {:2}, dealias {}, alpha {}, global grid {}x{}x{}, tol {:e}, {lag}: {}",
+                    "  {:9} p = {:2}, dealias {}, alpha {}, global grid {}x{}x{}, tol {:e}, {step}, {lag}: {}",
                     f.name(),
                     r.sh_degree,
                     r.dealias,

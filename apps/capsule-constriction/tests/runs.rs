@@ -31,7 +31,11 @@ fn relax(s: &Scene, lagged: bool) -> Box<dyn VelocityModel> {
     let mut m = RadialRelaxation::new(2.0, 1.1, [s.capsule.x, 0.0, 0.0], [1.0, 0.0, 0.0]);
     m.drift_omega = 1.3;
     m.lagged_drift = lagged;
-    m.lag_linear = s.resolution.global_lag == capsule_constriction::scene::GlobalLagKind::Linear;
+    // The rule the driver gives its models (rows of an unlagged run extrapolate).
+    let r = &s.resolution;
+    m.lag_linear = capsule_constriction::lagged::RefreshRule::new(r.global_every, r.global_lag)
+        .model_lag()
+        == capsule_constriction::scene::GlobalLagKind::Linear;
     Box::new(m)
 }
 

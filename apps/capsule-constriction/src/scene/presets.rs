@@ -66,20 +66,31 @@ impl Fidelity {
             dt_min: 1e-8,
             dt_max: 0.25,
             global_every: 1,
-            // Draft solves the global part once per step and extrapolates it through the
-            // step's stages: 3.3x less CPU on the S4 passages, observables moved by <= 0.26 %
-            // (docs/performance.md, "The lagged global part"). Not measured at the others.
-            global_lag: if self == Fidelity::Draft {
-                super::GlobalLagKind::Linear
-            } else {
+            // Draft and standard solve the global part once per step and extrapolate it
+            // through the step's stages: draft 3.3x less CPU on the S4 passages, standard
+            // (with IMEX) 2.3-3.7x less wall time, the capsule's motion moved by <= 0.05 % and
+            // the shape by <= 0.04 % (docs/performance.md, "The lagged global part"). Paper:
+            // not measured, unlagged.
+            global_lag: if self == Fidelity::Paper {
                 super::GlobalLagKind::Hold
+            } else {
+                super::GlobalLagKind::Linear
             },
             wall_skip_distance: 2.0,
             // The solver's default, 4 GB: the paper grid's factors on S4 take 2.85 GB
             // (docs/performance.md).
             preconditioner_memory_gb: channel_stokes::PRECONDITIONER_MEMORY / 1e9,
             unbounded_split: false,
-            integrator: super::IntegratorKind::Explicit,
+            // Standard steps with IMEX: at p = 16 the explicit step sits at its elastic
+            // stability limit even at Ca = 0.6 (S4 passages: 381 steps against 620 at
+            // Ca = 0.3, the observables within 0.02 % but x_99; docs/performance.md, "Stiff
+            // step"). Draft stays explicit (at Ca >= 0.3 its steps are set by accuracy; IMEX at
+            // Ca = 0.05 needs rtol = 1e-5 to match it); paper is not measured.
+            integrator: if self == Fidelity::Standard {
+                super::IntegratorKind::Imex
+            } else {
+                super::IntegratorKind::Explicit
+            },
         }
     }
 
@@ -88,10 +99,10 @@ impl Fidelity {
         match self {
             // Measured on S4 passages (docs/results/study, "The trade study").
             Fidelity::Draft => {
-                "fastest; S4 against standard (both unlagged): <= 0.2 % at Ca 0.3 on the headline observables, at Ca 0.6 throat gap and peak tension 2-3 %, the rest <= 0.5 %; the once-per-step lag adds <= 0.3 %"
+                "fastest; S4 against standard (both unlagged): <= 0.2 % at Ca 0.3 on the headline observables, at Ca 0.6 throat gap and peak tension 2-3 %, the rest <= 0.5 %; the once-per-step lag adds <= 0.16 %"
             }
             Fidelity::Standard => {
-                "4-5x draft's CPU (S4 passage ~20 min on 2 cores); its own error against paper not yet measured"
+                "an S4 passage takes 6-8 min on 2 cores (Ca 0.3, 0.6), 2.3-3.7x less than with the explicit step and every stage solved, whose motion and shape it matches to <= 0.04 % (x_99, a fitted extrapolation, 0.4 %); its own error against paper not yet measured"
             }
             Fidelity::Paper => {
                 "the reference study's resolution (p = 24, 25 x 50 points); a passage takes hours (not yet run)"
