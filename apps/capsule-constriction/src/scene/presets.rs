@@ -99,7 +99,7 @@ impl Fidelity {
         match self {
             // Measured on S4 passages (docs/results/study, "The trade study").
             Fidelity::Draft => {
-                "fastest; S4 against standard (both unlagged): <= 0.2 % at Ca 0.3 on the headline observables, at Ca 0.6 throat gap and peak tension 2-3 %, the rest <= 0.5 %; the once-per-step lag adds <= 0.16 %"
+                "fastest; S4 against standard: <= 0.2 % at Ca 0.05 and 0.3 on the headline observables but the throat gap at 0.05 (1 %) and the tensions at 0.3 (0.6 %); at Ca 0.6 throat gap and peak tension 2-3 %, the rest <= 0.5 %; the once-per-step lag adds <= 0.16 %"
             }
             Fidelity::Standard => {
                 "an S4 passage takes 6-8 min on 2 cores (Ca 0.3, 0.6), 2.3-3.7x less than with the explicit step and every stage solved, whose motion and shape it matches to <= 0.04 % (x_99, a fitted extrapolation, 0.4 %); its own error against paper not yet measured"
