@@ -18,6 +18,28 @@ use capsule_constriction::sweep::{
     emit_slurm, run_sweep, run_task, sbatch_text,
 };
 
+/// `println!` for the command's output, except that a reader who closes the pipe early
+/// (`capsule-constriction sweep --dry-run | head`) ends the process quietly with the status a
+/// shell reports for a process that SIGPIPE ended (128 + 13), where `println!` panics (Rust
+/// ignores SIGPIPE, so the write returns `BrokenPipe`).
+macro_rules! outln {
+    ($($arg:tt)*) => {
+        out_line(format_args!($($arg)*))
+    };
+}
+
+/// One line of [`outln!`].
+fn out_line(args: std::fmt::Arguments<'_>) {
+    use std::io::Write as _;
+    let mut out = std::io::stdout().lock();
+    if let Err(e) = writeln!(out, "{args}") {
+        if e.kind() == std::io::ErrorKind::BrokenPipe {
+            std::process::exit(141);
+        }
+        panic!("failed printing to stdout: {e}");
+    }
+}
+
 /// Elastic capsule carried by Stokes flow through a constricted microchannel.
 #[derive(Parser)]
 #[command(version, about, long_about = None)]
@@ -301,11 +323,11 @@ fn real_main() -> anyhow::Result<()> {
             print_report(&rep);
         }
         Command::Presets => {
-            println!("Scene presets:");
+            outln!("Scene presets:");
             for p in SCENE_PRESETS {
-                println!("  {p:8} {}", Scene::describe_preset(p));
+                outln!("  {p:8} {}", Scene::describe_preset(p));
             }
-            println!(
+            outln!(
                 "\nFidelity presets (cost: measured wall time of one S4 time step, see docs/performance.md):"
             );
             for f in Fidelity::ALL {
@@ -317,7 +339,7 @@ fn real_main() -> anyhow::Result<()> {
                     capsule_constriction::scene::IntegratorKind::Explicit => "explicit step",
                     capsule_constriction::scene::IntegratorKind::Imex => "IMEX step",
                 };
-                println!(
+                outln!(
                     "  {:9} p = {:2}, dealias {}, alpha {}, global grid {}x{}x{}, tol {:e}, {step}, {lag}: {}",
                     f.name(),
                     r.sh_degree,
@@ -330,12 +352,12 @@ fn real_main() -> anyhow::Result<()> {
                     f.describe()
                 );
             }
-            println!(
+            outln!(
                 "\nIn a constriction the global grid has at least {} points in x over the \
                  constriction length (S4: 96; docs/model.md, \"Fidelity presets\").",
                 capsule_constriction::scene::POINTS_PER_CONSTRICTION
             );
-            println!("\nMeasured costs: docs/performance.md (section capsule-constriction).");
+            outln!("\nMeasured costs: docs/performance.md (section capsule-constriction).");
         }
         Command::Check {
             scene,
@@ -347,9 +369,9 @@ fn real_main() -> anyhow::Result<()> {
             let resolved = load_scene(&source, fidelity.as_deref(), &set)?;
             print!("{}", scene_to_toml(&resolved));
             if keys {
-                println!("\n# keys:");
+                outln!("\n# keys:");
                 for k in scene_keys() {
-                    println!("# {k}");
+                    outln!("# {k}");
                 }
             }
         }
@@ -358,7 +380,7 @@ fn real_main() -> anyhow::Result<()> {
             for line in &rep.skipped {
                 eprintln!("{line}");
             }
-            println!(
+            outln!(
                 "{} files in {} ({} figures skipped)",
                 rep.written.len(),
                 out.display(),
@@ -370,7 +392,7 @@ fn real_main() -> anyhow::Result<()> {
             if ck.finished {
                 // Nothing to integrate: the summaries and plots are recomputed from the stored
                 // rows (useful after an update of the summary code).
-                println!(
+                outln!(
                     "run in {} has already finished: rewriting summary.json and the plots",
                     dir.display()
                 );
@@ -400,7 +422,7 @@ fn real_main() -> anyhow::Result<()> {
             let plan = Plan::new(spec, &dir)?;
             let program = std::env::current_exe().context("locating this executable")?;
             let slurm = SlurmOptions::from(slurm);
-            println!(
+            outln!(
                 "sweep `{}`: {} points in {} (varied: {})",
                 plan.spec.name,
                 plan.points.len(),
@@ -421,17 +443,17 @@ fn real_main() -> anyhow::Result<()> {
                         )
                     );
                 }
-                println!("dry run: nothing written");
+                outln!("dry run: nothing written");
                 return Ok(());
             }
             if let Some(EmitKind::Slurm) = emit {
                 let script = emit_slurm(&plan, &program, &slurm)?;
-                println!(
+                outln!(
                     "wrote {} and {}",
                     plan.dir.join(MANIFEST_FILE).display(),
                     script.display()
                 );
-                println!("submit with: sbatch {}", script.display());
+                outln!("submit with: sbatch {}", script.display());
                 return Ok(());
             }
             let opts = SweepOptions {
@@ -441,7 +463,7 @@ fn real_main() -> anyhow::Result<()> {
             };
             let rep = run_sweep(&plan, &opts)?;
             print_sweep_report(&rep);
-            println!(
+            outln!(
                 "merge the summaries: capsule-constriction collect {}",
                 plan.dir.display()
             );
@@ -486,7 +508,7 @@ fn real_main() -> anyhow::Result<()> {
                 out => {
                     let p = out.unwrap_or_else(|| dir.join("summaries.csv"));
                     capsule_constriction::output::write_atomic(&p, text.as_bytes())?;
-                    println!(
+                    outln!(
                         "{} runs, {} columns: {}",
                         table.rows.len(),
                         table.header.len(),
@@ -504,7 +526,7 @@ fn print_plan(plan: &Plan) {
     let m = capsule_constriction::sweep::Manifest::from_plan(plan);
     for (rec, action) in m.points.iter().zip(plan.actions()) {
         let args = child_args(&plan.dir, m.fidelity.as_deref(), rec, action);
-        println!(
+        outln!(
             "{:>5} {:6} {}",
             rec.index,
             format!("{action:?}").to_lowercase(),
@@ -529,7 +551,7 @@ fn lut_command(
     let spec = LutSpec::read(file)?;
     let dir = out.unwrap_or_else(|| PathBuf::from("luts").join(&spec.name));
     let plan = build::plan(&spec, &dir)?;
-    println!(
+    outln!(
         "table `{}`: {} a/W x {} Ca = {} runs in {}",
         spec.name,
         spec.a_over_w.len(),
@@ -540,15 +562,15 @@ fn lut_command(
     let program = std::env::current_exe().context("locating this executable")?;
     if dry_run {
         print_plan(&plan);
-        println!("dry run: nothing written");
+        outln!("dry run: nothing written");
         return Ok(());
     }
     let sweep_file = build::write_sweep_file(&spec, &dir)?;
     if !table_only {
         if let Some(EmitKind::Slurm) = emit {
             let script = emit_slurm(&plan, &program, &slurm)?;
-            println!("wrote {} and {}", sweep_file.display(), script.display());
-            println!(
+            outln!("wrote {} and {}", sweep_file.display(), script.display());
+            outln!(
                 "submit with: sbatch {}; then: capsule-constriction lut {} --out {} --table-only",
                 script.display(),
                 file.display(),
@@ -573,7 +595,7 @@ fn lut_command(
     }
     let (_, files) = build::write_table(&spec, &plan, &dir)?;
     for f in files {
-        println!("wrote {}", f.display());
+        outln!("wrote {}", f.display());
     }
     Ok(())
 }
@@ -628,14 +650,14 @@ fn invert_command(a: InvertArgs) -> anyhow::Result<()> {
         .iter()
         .filter(|r| r.flag == invert::Flag::Inside)
         .count();
-    println!(
+    outln!(
         "{} events: {inside} inside the table, {} outside (flagged, no values): {}",
         res.len(),
         res.len() - inside,
         out.display()
     );
     for f in figs {
-        println!("figure: {}", f.display());
+        outln!("figure: {}", f.display());
     }
 
     Ok(())
@@ -643,7 +665,7 @@ fn invert_command(a: InvertArgs) -> anyhow::Result<()> {
 
 fn print_report(rep: &capsule_constriction::run::RunReport) {
     let s = &rep.summary;
-    println!(
+    outln!(
         "{} `{}` ({}): {}; t = {:.3}, {} steps, {} solver calls, {:.1} s wall",
         if s.finished { "finished" } else { "stopped" },
         s.scene,
@@ -655,22 +677,27 @@ fn print_report(rep: &capsule_constriction::run::RunReport) {
         s.cost.wall_seconds
     );
     if let Some(st) = &s.steady {
-        println!(
+        outln!(
             "steady state: A/A_R = {:.5}, V_cap = {:.5}, tau_iso = {:.4} (t = {:.2})",
-            st.area_ratio_ref, st.v_cap, st.tau_iso, st.t_steady
+            st.area_ratio_ref,
+            st.v_cap,
+            st.tau_iso,
+            st.t_steady
         );
     }
     if let Some(sh) = &s.shear {
-        println!(
+        outln!(
             "shear: D = {:.5} (small-deformation theory {:.5}), inclination {:.2} deg",
-            sh.taylor_d, sh.taylor_d_theory, sh.incl_deg
+            sh.taylor_d,
+            sh.taylor_d_theory,
+            sh.incl_deg
         );
     }
-    println!("volume drift: {:.2e}", s.volume_drift_max);
+    outln!("volume drift: {:.2e}", s.volume_drift_max);
     let d = rep.out_dir.display();
-    println!("results: {d}/timeseries.csv, {d}/summary.json, {d}/scene.toml, {d}/membrane.pvd");
+    outln!("results: {d}/timeseries.csv, {d}/summary.json, {d}/scene.toml, {d}/membrane.pvd");
     if !rep.plots.is_empty() {
-        println!(
+        outln!(
             "plots:   {}",
             rep.plots
                 .iter()
@@ -682,7 +709,7 @@ fn print_report(rep: &capsule_constriction::run::RunReport) {
 }
 
 fn print_sweep_report(rep: &SweepReport) {
-    println!(
+    outln!(
         "{} points: {} skipped (finished before), {} run, {} resumed; {} done, {} failed",
         rep.points,
         rep.skipped,
@@ -692,14 +719,14 @@ fn print_sweep_report(rep: &SweepReport) {
         rep.failed.len()
     );
     if !rep.busy.is_empty() {
-        println!(
+        outln!(
             "{} points left alone: another process holds their point.lock (points {:?})",
             rep.busy.len(),
             rep.busy
         );
     }
     for f in &rep.failed {
-        println!(
+        outln!(
             "failed: {} (exit code {}): {}",
             f.dir,
             f.exit_code
@@ -708,7 +735,7 @@ fn print_sweep_report(rep: &SweepReport) {
             f.last_line
         );
     }
-    println!("manifest: {}", rep.manifest.display());
+    outln!("manifest: {}", rep.manifest.display());
 }
 
 fn main() -> ExitCode {

@@ -450,3 +450,36 @@ fn the_study_sweep_files_resolve() {
     }
     let _ = std::fs::remove_dir_all(&d);
 }
+
+#[test]
+fn a_reader_closing_the_pipe_ends_the_listing_quietly() {
+    // `capsule-constriction sweep FILE --dry-run | head`: the read end closes before (or
+    // while) the listing is written. Before the command output went through `outln!`, the
+    // write's `BrokenPipe` made `println!` panic ("failed printing to stdout"); now the process
+    // ends with status 141 (a shell's status for a process SIGPIPE ended), or 0 when the whole
+    // listing fitted into the pipe before the reader went away.
+    use std::process::{Command, Stdio};
+    let d = tmpdir("pipe");
+    std::fs::create_dir_all(&d).unwrap();
+    let f = d.join("big.toml");
+    // 400 points: a listing far larger than a pipe's buffer.
+    let values: Vec<String> = (1..=400).map(|i| format!("{}", 0.001 * i as f64)).collect();
+    std::fs::write(
+        &f,
+        format!("{TINY}[vary]\nflow.ca = [{}]\n", values.join(", ")),
+    )
+    .unwrap();
+    let mut child = Command::new(BIN)
+        .args(["sweep", f.to_str().unwrap(), "--dry-run"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!err.contains("panicked"), "{err}");
+    let code = out.status.code();
+    assert!(code == Some(141) || code == Some(0), "{code:?}: {err}");
+    let _ = std::fs::remove_dir_all(&d);
+}
