@@ -800,6 +800,8 @@ fn the_table_files_in_scenes_plan() {
         ("lut-rtdc-20um-check.toml", 4, 3),
         ("lut-rtdc-20um-ca-line.toml", 2, 13),
         ("lut-rtdc-20um-random.toml", 4, 3),
+        ("lut-rtdc-20um-13.toml", 10, 13),
+        ("lut-rtdc-20um-random-full.toml", 4, 3),
     ] {
         let spec = LutSpec::read(&scenes.join(file)).unwrap_or_else(|e| panic!("{file}: {e}"));
         assert_eq!((spec.a_over_w.len(), spec.ca.len()), (n_aw, n_ca), "{file}");
@@ -824,5 +826,15 @@ fn the_table_files_in_scenes_plan() {
     };
     assert!(random.a_over_w.iter().all(|&a| inside(a, &small.a_over_w)));
     assert!(random.ca.iter().all(|&c| inside(c, &small.ca)));
+    // The 13-Ca table is the full table's runs without its two largest Ca: the same values to
+    // the bit (so the same run directories), and the full random check lies inside the full
+    // table's range.
+    let full = LutSpec::read(&scenes.join("lut-rtdc-20um.toml")).unwrap();
+    let t13 = LutSpec::read(&scenes.join("lut-rtdc-20um-13.toml")).unwrap();
+    assert_eq!(t13.a_over_w, full.a_over_w);
+    assert_eq!(t13.ca, full.ca[..13]);
+    let rf = LutSpec::read(&scenes.join("lut-rtdc-20um-random-full.toml")).unwrap();
+    assert!(rf.a_over_w.iter().all(|&a| inside(a, &full.a_over_w)));
+    assert!(rf.ca.iter().all(|&c| inside(c, &full.ca)));
     let _ = std::fs::remove_dir_all(&d);
 }
