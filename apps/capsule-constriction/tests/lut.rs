@@ -259,6 +259,45 @@ fn events_outside_the_table_are_flagged_not_extrapolated() {
 /// The linearized noise of `ln Ca` for a noise in one observable (`sigma_a` on the area in
 /// um^2, or `sigma_d` on the deformation) against the change of the inverted `ln Ca` when that
 /// observable moves by its sigma (first order: the second-order term is ~ sigma^2).
+#[test]
+fn events_interpolated_from_unconverged_nodes_get_a_note() {
+    // A table node whose hold ran out of time (`converged = false`) is the shape at the time
+    // limit, not a steady one: an event whose bicubic stencil (4 x 4 nodes) includes it keeps
+    // its values and gets a note; one whose stencil does not, none.
+    let s = lin_axis(0.1, 0.4, 8);
+    let ca = log_axis(0.05, 0.5, 8);
+    let mut t = synthetic(&s, &ca, poly);
+    // The node (s[6], ca[6]), near the table's top corner.
+    t.rows[6 * ca.len() + 6].converged = false;
+    let w = 20.0;
+    let ev = |s0: f64, c0: f64| {
+        let (f, g) = poly(s0, c0);
+        Event {
+            area_um: f * w * w,
+            deform: g,
+        }
+    };
+    // Inside the cell [s5, s6] x [ca5, ca6] (its stencil spans nodes 4..8), and in the cell
+    // [s1, s2] x [ca1, ca2] (stencil 0..4).
+    let near = ev(0.5 * (s[5] + s[6]), (ca[5] * ca[6]).sqrt());
+    let far = ev(0.5 * (s[1] + s[2]), (ca[1] * ca[2]).sqrt());
+    let opts = InvertOptions {
+        physical: phys(),
+        noise_area_um2: 0.0,
+        noise_deform: 0.0,
+        thickness_um: None,
+    };
+    let res = invert_events(&t, &[near, far], &opts);
+    assert_eq!(res[0].flag, Flag::Inside);
+    assert_eq!(res[0].unconverged_nodes, 1, "{:?}", res[0]);
+    assert!(res[0].gs_n_m.is_finite());
+    assert_eq!(res[1].unconverged_nodes, 0, "{:?}", res[1]);
+    let csv = results_csv(&res);
+    let lines: Vec<&str> = csv.lines().collect();
+    assert!(lines[1].contains("did not reach the steady state"), "{csv}");
+    assert!(!lines[2].contains("steady state"), "{csv}");
+}
+
 fn check_noise_against_finite_difference(sigma_a: f64, sigma_d: f64) {
     let s = lin_axis(0.1, 0.4, 5);
     let ca = log_axis(0.05, 0.5, 6);

@@ -141,6 +141,19 @@ impl Interpolant {
         }
     }
 
+    /// The table nodes that the interpolant of `order` combines at `(s, l)`: the index ranges
+    /// along `a/W` and along `ln Ca` (row `i`, column `j` is node `i * n_Ca + j`).
+    pub fn stencil_nodes(
+        &self,
+        s: f64,
+        l: f64,
+        order: Order,
+    ) -> (std::ops::Range<usize>, std::ops::Range<usize>) {
+        let (i0, ws, _) = stencil(&self.s, s, order);
+        let (j0, wl, _) = stencil(&self.l, l, order);
+        (i0..i0 + ws.len(), j0..j0 + wl.len())
+    }
+
     /// The largest difference `|F_cubic - F_linear|` (per observable) over the centre and the
     /// four edge midpoints of the table cell holding `(s, l)`. The bilinear error vanishes at
     /// the nodes and peaks inside the cell (at the centre for a map with constant second

@@ -92,6 +92,10 @@ pub struct EventResult {
     pub a_uncertainty_um: f64,
     /// `3 Gs / t` \[kPa\], when a thickness is given.
     pub emodulus_kpa: f64,
+    /// How many of the table nodes the interpolation used at the solution did not reach the
+    /// steady criterion (`converged = false`): their values are the shape at the hold's time
+    /// limit, so the event's values are less certain than stated (a note in the output).
+    pub unconverged_nodes: usize,
 }
 
 fn events_err(
@@ -198,6 +202,7 @@ pub fn invert_events(table: &Table, events: &[Event], opts: &InvertOptions) -> V
                 gs_rel_total: f64::NAN,
                 a_uncertainty_um: f64::NAN,
                 emodulus_kpa: f64::NAN,
+                unconverged_nodes: 0,
             };
             if !target[1].is_finite() {
                 // A deformation <= 0 has no preimage on a table of positive deformations.
@@ -232,6 +237,12 @@ pub fn invert_events(table: &Table, events: &[Event], opts: &InvertOptions) -> V
             let ds_n = (inv[0][0] * sa).hypot(inv[0][1] * sd);
             let dl_n = (inv[1][0] * sa).hypot(inv[1][1] * sd);
             let z = |v: f64| if v.is_finite() { v } else { 0.0 };
+            let (si, lj) = interp.stencil_nodes(s, l, Order::Cubic);
+            let n_ca = table.ca.len();
+            r.unconverged_nodes = si
+                .flat_map(|i| lj.clone().map(move |j| i * n_ca + j))
+                .filter(|&k| !table.rows[k].converged)
+                .count();
             let ca = l.exp();
             let gs = opts.physical.shear_modulus_n_m(ca);
             r.a_over_w = s;
@@ -288,7 +299,13 @@ pub fn results_csv(results: &[EventResult]) -> String {
     let mut s = RESULT_COLUMNS.join(",");
     s.push('\n');
     for (i, r) in results.iter().enumerate() {
+        let unconverged = format!(
+            "{} of the table nodes used did not reach the steady state (converged = false in \
+             table.csv): less certain than stated",
+            r.unconverged_nodes
+        );
         let (flag, note) = match r.flag {
+            Flag::Inside if r.unconverged_nodes > 0 => ("inside", unconverged.as_str()),
             Flag::Inside => ("inside", ""),
             Flag::Outside => (
                 "outside",
