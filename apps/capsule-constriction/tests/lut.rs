@@ -205,19 +205,21 @@ fn round_trip_error_converges_at_fourth_order_and_stays_below_the_estimate() {
     assert!(errs[0] / errs[1] > 8.0, "errors {errs:?}");
 }
 
+/// The event of the capsule `(s0, c0)` on the `poly` table in the test's 20 um channel.
+fn poly_event(s0: f64, c0: f64) -> Event {
+    let (f, g) = poly(s0, c0);
+    Event {
+        area_um: f * 20.0 * 20.0,
+        deform: g,
+    }
+}
+
 #[test]
 fn events_outside_the_table_are_flagged_not_extrapolated() {
     let s = lin_axis(0.1, 0.4, 4);
     let ca = log_axis(0.05, 0.5, 4);
     let t = synthetic(&s, &ca, poly);
-    let w = 20.0;
-    let ev = |s0: f64, c0: f64| {
-        let (f, g) = poly(s0, c0);
-        Event {
-            area_um: f * w * w,
-            deform: g,
-        }
-    };
+    let ev = poly_event;
     let events = [
         ev(0.25, 0.2), // inside
         ev(0.25, 0.8), // Ca above the table
@@ -269,14 +271,7 @@ fn events_interpolated_from_unconverged_nodes_get_a_note() {
     let mut t = synthetic(&s, &ca, poly);
     // The node (s[6], ca[6]), near the table's top corner.
     t.rows[6 * ca.len() + 6].converged = false;
-    let w = 20.0;
-    let ev = |s0: f64, c0: f64| {
-        let (f, g) = poly(s0, c0);
-        Event {
-            area_um: f * w * w,
-            deform: g,
-        }
-    };
+    let ev = poly_event;
     // Inside the cell [s5, s6] x [ca5, ca6] (its stencil spans nodes 4..8), and in the cell
     // [s1, s2] x [ca1, ca2] (stencil 0..4).
     let near = ev(0.5 * (s[5] + s[6]), (ca[5] * ca[6]).sqrt());
