@@ -18,21 +18,28 @@ use capsule_constriction::sweep::{
     emit_slurm, run_sweep, run_task, sbatch_text,
 };
 
-/// `println!` for the command's output, except that a reader who closes the pipe early
+/// `print!` for the command's output, except that a reader who closes the pipe early
 /// (`capsule-constriction sweep --dry-run | head`) ends the process quietly with the status a
-/// shell reports for a process that SIGPIPE ended (128 + 13), where `println!` panics (Rust
+/// shell reports for a process that SIGPIPE ended (128 + 13), where `print!` panics (Rust
 /// ignores SIGPIPE, so the write returns `BrokenPipe`).
-macro_rules! outln {
+macro_rules! out {
     ($($arg:tt)*) => {
-        out_line(format_args!($($arg)*))
+        out_write(format_args!($($arg)*))
     };
 }
 
-/// One line of [`outln!`].
-fn out_line(args: std::fmt::Arguments<'_>) {
+/// [`out!`] with a newline, for `println!`.
+macro_rules! outln {
+    ($($arg:tt)*) => {
+        out_write(format_args!("{}\n", format_args!($($arg)*)))
+    };
+}
+
+/// The write of [`out!`] and [`outln!`].
+fn out_write(args: std::fmt::Arguments<'_>) {
     use std::io::Write as _;
     let mut out = std::io::stdout().lock();
-    if let Err(e) = writeln!(out, "{args}") {
+    if let Err(e) = out.write_fmt(args) {
         if e.kind() == std::io::ErrorKind::BrokenPipe {
             std::process::exit(141);
         }
@@ -367,7 +374,7 @@ fn real_main() -> anyhow::Result<()> {
         } => {
             let source = SceneSource::from_arg(&scene)?;
             let resolved = load_scene(&source, fidelity.as_deref(), &set)?;
-            print!("{}", scene_to_toml(&resolved));
+            out!("{}", scene_to_toml(&resolved));
             if keys {
                 outln!("\n# keys:");
                 for k in scene_keys() {
@@ -432,7 +439,7 @@ fn real_main() -> anyhow::Result<()> {
             if dry_run {
                 print_plan(&plan);
                 if emit.is_some() {
-                    print!(
+                    out!(
                         "\n{}",
                         sbatch_text(
                             &plan.spec.name,
@@ -504,7 +511,7 @@ fn real_main() -> anyhow::Result<()> {
             let table = collect(&dir)?;
             let text = table.to_csv();
             match out {
-                Some(p) if p.as_os_str() == "-" => print!("{text}"),
+                Some(p) if p.as_os_str() == "-" => out!("{text}"),
                 out => {
                     let p = out.unwrap_or_else(|| dir.join("summaries.csv"));
                     capsule_constriction::output::write_atomic(&p, text.as_bytes())?;

@@ -258,9 +258,6 @@ fn events_outside_the_table_are_flagged_not_extrapolated() {
     assert!((r.emodulus_kpa - 3.0 * r.gs_n_m / 0.5e-6 / 1e3).abs() < 1e-12 * r.emodulus_kpa);
 }
 
-/// The linearized noise of `ln Ca` for a noise in one observable (`sigma_a` on the area in
-/// um^2, or `sigma_d` on the deformation) against the change of the inverted `ln Ca` when that
-/// observable moves by its sigma (first order: the second-order term is ~ sigma^2).
 #[test]
 fn events_interpolated_from_unconverged_nodes_get_a_note() {
     // A table node whose hold ran out of time (`converged = false`) is the shape at the time
@@ -293,6 +290,9 @@ fn events_interpolated_from_unconverged_nodes_get_a_note() {
     assert!(!lines[2].contains("steady state"), "{csv}");
 }
 
+/// The linearized noise of `ln Ca` for a noise in one observable (`sigma_a` on the area in
+/// um^2, or `sigma_d` on the deformation) against the change of the inverted `ln Ca` when that
+/// observable moves by its sigma (first order: the second-order term is ~ sigma^2).
 fn check_noise_against_finite_difference(sigma_a: f64, sigma_d: f64) {
     let s = lin_axis(0.1, 0.4, 5);
     let ca = log_axis(0.05, 0.5, 6);

@@ -469,17 +469,26 @@ fn a_reader_closing_the_pipe_ends_the_listing_quietly() {
         format!("{TINY}[vary]\nflow.ca = [{}]\n", values.join(", ")),
     )
     .unwrap();
-    let mut child = Command::new(BIN)
-        .args(["sweep", f.to_str().unwrap(), "--dry-run"])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    drop(child.stdout.take());
-    let out = child.wait_with_output().unwrap();
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(!err.contains("panicked"), "{err}");
-    let code = out.status.code();
-    assert!(code == Some(141) || code == Some(0), "{code:?}: {err}");
+    // The listing (`println!` sites) and the resolved scene (`check`, a `print!` site).
+    for args in [
+        vec!["sweep", f.to_str().unwrap(), "--dry-run"],
+        vec!["check", "S4", "--keys"],
+    ] {
+        let mut child = Command::new(BIN)
+            .args(&args)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        drop(child.stdout.take());
+        let out = child.wait_with_output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+        let code = out.status.code();
+        assert!(
+            code == Some(141) || code == Some(0),
+            "{args:?}: {code:?}: {err}"
+        );
+    }
     let _ = std::fs::remove_dir_all(&d);
 }

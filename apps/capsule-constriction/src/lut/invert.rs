@@ -299,21 +299,23 @@ pub fn results_csv(results: &[EventResult]) -> String {
     let mut s = RESULT_COLUMNS.join(",");
     s.push('\n');
     for (i, r) in results.iter().enumerate() {
-        let unconverged = format!(
-            "{} of the table nodes used did not reach the steady state (converged = false in \
-             table.csv): less certain than stated",
-            r.unconverged_nodes
-        );
         let (flag, note) = match r.flag {
-            Flag::Inside if r.unconverged_nodes > 0 => ("inside", unconverged.as_str()),
-            Flag::Inside => ("inside", ""),
+            Flag::Inside if r.unconverged_nodes > 0 => (
+                "inside",
+                format!(
+                    "{} of the table nodes used did not reach the steady state (converged = \
+                     false in table.csv): less certain than stated",
+                    r.unconverged_nodes
+                ),
+            ),
+            Flag::Inside => ("inside", String::new()),
             Flag::Outside => (
                 "outside",
-                "outside the table's (a/W, Ca) range: not extrapolated",
+                "outside the table's (a/W, Ca) range: not extrapolated".into(),
             ),
             Flag::NoPreimage => (
                 "outside",
-                "no (a/W, Ca) near the table gives these observables",
+                "no (a/W, Ca) near the table gives these observables".into(),
             ),
         };
         let vals = [

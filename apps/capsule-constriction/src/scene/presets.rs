@@ -67,10 +67,10 @@ impl Fidelity {
             dt_max: 0.25,
             global_every: 1,
             // Draft and standard solve the global part once per step and extrapolate it
-            // through the step's stages: draft 3.3x less CPU on the S4 passages, standard
-            // (with IMEX) 2.3-3.7x less wall time, the capsule's motion moved by <= 0.05 % and
-            // the shape by <= 0.04 % (docs/performance.md, "The lagged global part"). Paper:
-            // not measured, unlagged.
+            // through the step's stages: draft 2.8-3.3x less CPU on the S4 passages, the
+            // capsule's motion moved by <= 0.07 % and the shape by <= 0.16 %; standard (with
+            // IMEX) 2.3-3.7x less wall time, shape within 0.02 % (docs/performance.md, "The
+            // lagged global part", "Standard: ..."). Paper: not measured, unlagged.
             global_lag: if self == Fidelity::Paper {
                 super::GlobalLagKind::Hold
             } else {
@@ -102,7 +102,7 @@ impl Fidelity {
                 "fastest; S4 against standard: <= 0.2 % at Ca 0.05 and 0.3 on the headline observables but the throat gap at 0.05 (1 %) and the tensions at 0.3 (0.6 %); at Ca 0.6 throat gap and peak tension 2-3 %, the rest <= 0.5 %; the once-per-step lag adds <= 0.16 %"
             }
             Fidelity::Standard => {
-                "an S4 passage takes 6-8 min on 2 cores (Ca 0.3, 0.6), 2.3-3.7x less than with the explicit step and every stage solved, whose motion and shape it matches to <= 0.04 % (x_99, a fitted extrapolation, 0.4 %); its own error against paper not yet measured"
+                "an S4 passage takes 6-8 min on 2 cores (Ca 0.3, 0.6), 2.3-3.7x less than with the explicit step and every stage solved, whose motion and shape it matches to <= 0.02 % (x_99, a fitted extrapolation, 0.4 %); its own error against paper not yet measured"
             }
             Fidelity::Paper => {
                 "the reference study's resolution (p = 24, 25 x 50 points); a passage takes hours (not yet run)"
