@@ -59,8 +59,13 @@ struct Cli {
 /// `invert EVENTS --table DIR ...`: the options of one inversion (docs/lut.md).
 #[derive(clap::Args, Debug)]
 struct InvertArgs {
-    /// Events CSV with the columns `area_um` [um^2] and `deform`.
+    /// Events CSV with the columns `area_um` [um^2] and `deform` (with `--observables
+    /// perimeter-velocity`: `perimeter_um` [um] and `velocity_m_s` [m/s]).
     events: PathBuf,
+    /// The pair of observables the events hold: `area-deform` (RT-DC's) or
+    /// `perimeter-velocity` (the throat pair of a constriction table).
+    #[arg(long, default_value = "area-deform", value_parser = ["area-deform", "perimeter-velocity"])]
+    observables: String,
     /// Table directory (with table.csv and table.json).
     #[arg(long)]
     table: PathBuf,
@@ -79,6 +84,12 @@ struct InvertArgs {
     /// Standard deviation of the measured deformation.
     #[arg(long, default_value_t = 0.0)]
     noise_deform: f64,
+    /// Standard deviation of the measured perimeter [um] (`perimeter-velocity`).
+    #[arg(long, default_value_t = 0.0)]
+    noise_perimeter: f64,
+    /// Standard deviation of the measured velocity [m/s] (`perimeter-velocity`).
+    #[arg(long, default_value_t = 0.0)]
+    noise_velocity: f64,
     /// Shell thickness [um]: adds `emodulus_kpa = 3 Gs / t`.
     #[arg(long, value_name = "UM")]
     thickness: Option<f64>,
@@ -615,21 +626,60 @@ fn invert_command(a: InvertArgs) -> anyhow::Result<()> {
         width,
         flow_rate,
         viscosity,
+        observables,
         noise_area,
         noise_deform,
+        noise_perimeter,
+        noise_velocity,
         thickness,
         out,
         figure,
         svg,
     } = a;
     use capsule_constriction::lut::{invert, table::Table, units::Physical};
+    use invert::Observables;
     let physical = Physical::new(width, flow_rate, viscosity)?;
-    for (k, v) in [
-        ("--noise-area", noise_area),
-        ("--noise-deform", noise_deform),
-    ] {
-        if !(v.is_finite() && v >= 0.0) {
-            return Err(DriverError::invalid(k, v, "a finite number >= 0").into());
+    let obs = if observables == "perimeter-velocity" {
+        Observables::PerimeterVelocity
+    } else {
+        Observables::AreaDeform
+    };
+    let pairs = [
+        (
+            Observables::AreaDeform,
+            [
+                ("--noise-area", noise_area),
+                ("--noise-deform", noise_deform),
+            ],
+        ),
+        (
+            Observables::PerimeterVelocity,
+            [
+                ("--noise-perimeter", noise_perimeter),
+                ("--noise-velocity", noise_velocity),
+            ],
+        ),
+    ];
+    let mut noise = [0.0; 2];
+    for (o, opts) in pairs {
+        for (i, (k, v)) in opts.into_iter().enumerate() {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(DriverError::invalid(k, v, "a finite number >= 0").into());
+            }
+            if o == obs {
+                noise[i] = v;
+            } else if v != 0.0 {
+                return Err(DriverError::invalid(
+                    k,
+                    v,
+                    format!(
+                        "only with --observables {} (these events: {})",
+                        o.name(),
+                        obs.name()
+                    ),
+                )
+                .into());
+            }
         }
     }
     if let Some(t) = thickness.filter(|t| !(t.is_finite() && *t > 0.0)) {
@@ -637,22 +687,22 @@ fn invert_command(a: InvertArgs) -> anyhow::Result<()> {
     }
     // Everything is read and checked before anything is written.
     let tab = Table::read(&table)?;
-    let evs = invert::read_events(&events)?;
+    let evs = invert::read_events(&events, obs)?;
     let opts = invert::InvertOptions {
         physical,
-        noise_area_um2: noise_area,
-        noise_deform,
+        observables: obs,
+        noise,
         thickness_um: thickness,
     };
     let res = invert::invert_events(&tab, &evs, &opts);
     let out = out.unwrap_or_else(|| events.with_extension("gs.csv"));
-    capsule_constriction::output::write_atomic(&out, invert::results_csv(&res).as_bytes())?;
+    capsule_constriction::output::write_atomic(&out, invert::results_csv(&res, obs).as_bytes())?;
     let stem = figure.unwrap_or_else(|| {
         let mut s = out.with_extension("").into_os_string();
         s.push("_isoelastics");
         PathBuf::from(s)
     });
-    let figs = invert::isoelastics_figure(&tab, &physical, &res, &stem, svg)?;
+    let figs = invert::isoelastics_figure(&tab, &physical, obs, &res, &stem, svg)?;
     let inside = res
         .iter()
         .filter(|r| r.flag == invert::Flag::Inside)

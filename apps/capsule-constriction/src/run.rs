@@ -64,6 +64,9 @@ pub struct Checkpoint {
     /// Bookkeeping of the rows by centroid position (release phase; `None` before it).
     #[serde(default)]
     pub x_rows: Option<XRows>,
+    /// The capsule at the cross-sections crossed so far (`summary.json`'s `at_sections`).
+    #[serde(default)]
+    pub at_sections: Vec<crate::summary::AtSection>,
 }
 
 /// How to run.
@@ -188,6 +191,7 @@ pub fn run_scene(
         finished: false,
         stop_reason: String::new(),
         x_rows: None,
+        at_sections: Vec::new(),
     };
     let _ = std::fs::remove_file(opts.out_dir.join("run.log"));
     drive(ck, model, opts, false)
@@ -474,6 +478,16 @@ fn drive(
                     "cross-sections at x_c = {xs} (t = {:.4}): {files}",
                     req.t
                 ));
+                if !req.row {
+                    // A section between rows: its record needs the row's diagnostics anyway.
+                    let (row, _) = compute_row(&ck, &mut *model, shape, req.t, y, &mut ubuf)?;
+                    let projected = crate::projection::project_xy_from_grid(shape.n_lat - 1, y)?;
+                    ck.at_sections.push(crate::summary::AtSection {
+                        x: xs,
+                        row,
+                        projected,
+                    });
+                }
             }
             if !req.row {
                 continue;
@@ -482,6 +496,14 @@ fn drive(
             let (row, mem) = compute_row(&ck, &mut *model, shape, req.t, y, &mut ubuf)?;
             if !(row.area.is_finite() && row.volume.is_finite() && row.x_c.is_finite()) {
                 return Err(unstable(&ck, "non-finite geometry".into(), &ckpt_path));
+            }
+            if let Some(xs) = req.section {
+                let projected = crate::projection::project_xy_from_grid(shape.n_lat - 1, y)?;
+                ck.at_sections.push(crate::summary::AtSection {
+                    x: xs,
+                    row: row.clone(),
+                    projected,
+                });
             }
             ck.rows.push(row.clone());
             ck.next_row += 1;
@@ -1032,6 +1054,7 @@ fn make_summary(ck: &Checkpoint, model: &dyn VelocityModel, x0: f64, wall: f64) 
         retention_time: retention,
         relaxation: summary::relaxation(rows, ap.get(1)),
         shear,
+        at_sections: ck.at_sections.clone(),
         cost: Cost {
             wall_seconds: wall,
             steps: st.accepted,

@@ -125,6 +125,21 @@ pub struct Cost {
     pub dt_max_used: f64,
 }
 
+/// The capsule as it crosses one of the `output.sections` positions (release phase): the
+/// output row at that centroid position (velocity, sections, tensions, wall distance) and the
+/// RT-DC view of the shape there, the convex hull of its projection on the `x-y` plane. The
+/// throat lookup tables (docs/lut.md) read the record at `x_c = 0`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct AtSection {
+    /// The section's position `x_c` (as given in `output.sections`).
+    #[serde(with = "crate::output::flt")]
+    pub x: f64,
+    /// The diagnostics at the crossing.
+    pub row: Row,
+    /// The projected contour at the crossing.
+    pub projected: crate::projection::ProjectedContour,
+}
+
 /// Contents of `summary.json`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Summary {
@@ -160,6 +175,10 @@ pub struct Summary {
     pub relaxation: Option<Relaxation>,
     /// Shear-flow summaries.
     pub shear: Option<ShearSummary>,
+    /// The capsule at each cross-section position it crossed, in the order crossed (absent
+    /// in summaries written before it existed).
+    #[serde(default)]
+    pub at_sections: Vec<AtSection>,
     /// Cost.
     pub cost: Cost,
 }

@@ -104,6 +104,29 @@ fn rows_follow_the_centroid_at_uniform_spacing() {
             "{stem}"
         );
     }
+    // The record of each crossing in summary.json: -6.0 is also a row (on the dx grid), -5.03
+    // is not (its row is computed for the record alone). Each holds the row at the section's
+    // x_c and the projected contour of the (spherical) shape there: the disc of the mock's
+    // radius r(t) = 1.1 - 0.1 e^{-2 t} (to the integrator's accuracy, 1e-3 at draft).
+    let sum: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap()).unwrap();
+    let recs = sum["at_sections"].as_array().unwrap();
+    assert_eq!(recs.len(), 2);
+    for (r, x) in recs.iter().zip([-6.0, -5.03]) {
+        assert_eq!(r["x"].as_f64(), Some(x));
+        let row = &r["row"];
+        let xc = row["x_c"].as_f64().unwrap();
+        assert!((xc - x).abs() < 1e-11, "{xc}");
+        let t = row["t"].as_f64().unwrap();
+        assert!((exact.centre(t)[0] - x).abs() < 1e-2, "t {t}");
+        let pc = &r["projected"];
+        let (area, deform) = (pc["area"].as_f64().unwrap(), pc["deform"].as_f64().unwrap());
+        let disc = std::f64::consts::PI * (1.1 - 0.1 * (-2.0 * t).exp()).powi(2);
+        assert!((area / disc - 1.0).abs() < 2e-3, "{area} vs {disc}");
+        assert!(deform.abs() < 1e-6, "{deform}");
+    }
+    assert!(ck.rows.iter().any(|r| (r.x_c + 6.0).abs() < 1e-11));
+    assert!(!ck.rows.iter().any(|r| (r.x_c + 5.03).abs() < 1e-9));
     let _ = std::fs::remove_dir_all(&d);
 }
 

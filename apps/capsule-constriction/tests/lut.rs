@@ -8,7 +8,7 @@ use capsule_constriction::lut::build;
 use capsule_constriction::lut::dclab::export_text;
 use capsule_constriction::lut::interp::{Inversion, Order};
 use capsule_constriction::lut::invert::{
-    Event, Flag, InvertOptions, invert_events, read_events, results_csv,
+    Event, Flag, InvertOptions, Observables, invert_events, read_events, results_csv,
 };
 use capsule_constriction::lut::spec::{DclabExport, LutSpec};
 use capsule_constriction::lut::table::{DeformScale, Table, TableRow};
@@ -121,8 +121,8 @@ fn bicubic_inversion_is_exact_on_a_cubic_table() {
     let t = synthetic(&s, &ca, poly);
     let opts = InvertOptions {
         physical: phys(),
-        noise_area_um2: 0.0,
-        noise_deform: 0.0,
+        observables: Observables::AreaDeform,
+        noise: [0.0, 0.0],
         thickness_um: None,
     };
     let mut rng = Lcg(7);
@@ -134,14 +134,7 @@ fn bicubic_inversion_is_exact_on_a_cubic_table() {
             (0.05f64.ln() + 10f64.ln() * rng.next()).exp(),
         );
         let (f, g) = poly(s0, c0);
-        let r = invert_events(
-            &t,
-            &[Event {
-                area_um: f * w * w,
-                deform: g,
-            }],
-            &opts,
-        )[0];
+        let r = invert_events(&t, &[Event::area_deform(f * w * w, g)], &opts)[0];
         assert_eq!(r.flag, Flag::Inside);
         // Exact interpolant: only Newton's stopping residual 1e-13 (scaled) and round-off,
         // amplified by the Jacobian's condition (~1e2): 1e-9.
@@ -172,8 +165,8 @@ fn round_trip_error_converges_at_fourth_order_and_stays_below_the_estimate() {
         let t = synthetic(&s, &ca, smooth);
         let opts = InvertOptions {
             physical: phys(),
-            noise_area_um2: 0.0,
-            noise_deform: 0.0,
+            observables: Observables::AreaDeform,
+            noise: [0.0, 0.0],
             thickness_um: None,
         };
         let mut rng = Lcg(11);
@@ -183,14 +176,7 @@ fn round_trip_error_converges_at_fourth_order_and_stays_below_the_estimate() {
             let s0 = 0.15 + 0.25 * (0.1 + 0.8 * rng.next());
             let c0 = (0.05f64.ln() + 12f64.ln() * (0.1 + 0.8 * rng.next())).exp();
             let (f, g) = smooth(s0, c0);
-            let r = invert_events(
-                &t,
-                &[Event {
-                    area_um: f * 400.0,
-                    deform: g,
-                }],
-                &opts,
-            )[0];
+            let r = invert_events(&t, &[Event::area_deform(f * 400.0, g)], &opts)[0];
             assert_eq!(r.flag, Flag::Inside);
             let e = (r.ca / c0).ln().abs();
             assert!(
@@ -208,10 +194,7 @@ fn round_trip_error_converges_at_fourth_order_and_stays_below_the_estimate() {
 /// The event of the capsule `(s0, c0)` on the `poly` table in the test's 20 um channel.
 fn poly_event(s0: f64, c0: f64) -> Event {
     let (f, g) = poly(s0, c0);
-    Event {
-        area_um: f * 20.0 * 20.0,
-        deform: g,
-    }
+    Event::area_deform(f * 20.0 * 20.0, g)
 }
 
 #[test]
@@ -221,18 +204,15 @@ fn events_outside_the_table_are_flagged_not_extrapolated() {
     let t = synthetic(&s, &ca, poly);
     let ev = poly_event;
     let events = [
-        ev(0.25, 0.2), // inside
-        ev(0.25, 0.8), // Ca above the table
-        ev(0.05, 0.2), // smaller than the table's capsules
-        Event {
-            area_um: 30.0,
-            deform: 5.0,
-        }, // no preimage anywhere near
+        ev(0.25, 0.2),                 // inside
+        ev(0.25, 0.8),                 // Ca above the table
+        ev(0.05, 0.2),                 // smaller than the table's capsules
+        Event::area_deform(30.0, 5.0), // no preimage anywhere near
     ];
     let opts = InvertOptions {
         physical: phys(),
-        noise_area_um2: 1.0,
-        noise_deform: 1e-3,
+        observables: Observables::AreaDeform,
+        noise: [1.0, 1e-3],
         thickness_um: Some(0.5),
     };
     let res = invert_events(&t, &events, &opts);
@@ -242,7 +222,7 @@ fn events_outside_the_table_are_flagged_not_extrapolated() {
         assert!(r.gs_n_m.is_nan() && r.a_um.is_nan());
     }
     // The CSV marks them and leaves their values empty.
-    let csv = results_csv(&res);
+    let csv = results_csv(&res, Observables::AreaDeform);
     let lines: Vec<&str> = csv.lines().collect();
     assert!(lines[1].contains(",true,inside,"));
     for l in &lines[2..] {
@@ -275,8 +255,8 @@ fn events_interpolated_from_unconverged_nodes_get_a_note() {
     let far = ev(0.5 * (s[1] + s[2]), (ca[1] * ca[2]).sqrt());
     let opts = InvertOptions {
         physical: phys(),
-        noise_area_um2: 0.0,
-        noise_deform: 0.0,
+        observables: Observables::AreaDeform,
+        noise: [0.0, 0.0],
         thickness_um: None,
     };
     let res = invert_events(&t, &[near, far], &opts);
@@ -284,7 +264,7 @@ fn events_interpolated_from_unconverged_nodes_get_a_note() {
     assert_eq!(res[0].unconverged_nodes, 1, "{:?}", res[0]);
     assert!(res[0].gs_n_m.is_finite());
     assert_eq!(res[1].unconverged_nodes, 0, "{:?}", res[1]);
-    let csv = results_csv(&res);
+    let csv = results_csv(&res, Observables::AreaDeform);
     let lines: Vec<&str> = csv.lines().collect();
     assert!(lines[1].contains("did not reach the steady state"), "{csv}");
     assert!(!lines[2].contains("steady state"), "{csv}");
@@ -300,11 +280,13 @@ fn check_noise_against_finite_difference(sigma_a: f64, sigma_d: f64) {
     let (f, g) = poly(0.27, 0.15);
     let opts = InvertOptions {
         physical: phys(),
-        noise_area_um2: sigma_a,
-        noise_deform: sigma_d,
+        observables: Observables::AreaDeform,
+        noise: [sigma_a, sigma_d],
         thickness_um: None,
     };
-    let inv = |area_um: f64, deform: f64| invert_events(&t, &[Event { area_um, deform }], &opts)[0];
+    let inv = |area_um: f64, deform: f64| {
+        invert_events(&t, &[Event::area_deform(area_um, deform)], &opts)[0]
+    };
     let r0 = inv(f * 400.0, g);
     let r1 = inv(f * 400.0 + sigma_a, g + sigma_d);
     let d = (r1.ca / r0.ca).ln().abs();
@@ -472,9 +454,15 @@ fn table_file_errors_name_the_key() {
         ("[axes]\na_over_w = [0.2, 0.3]\nca = [0.1, 0.2]\nwidth = 3\n".into(), "axes.width"),
         (format!("{ok}[set]\n\"flow.ca\" = 0.1\n"), "set.flow.ca"),
         (format!("scene = \"S4\"\n{ok}"), "not a straight square duct"),
+        (format!("scene = \"D6\"\n{ok}"), "measure = \"throat\""),
+        (format!("measure = \"throat\"\n{ok}"), "not a square duct with an analytic constriction"),
+        (format!("measure = \"throat\"\nscene = \"S4\"\n{ok}"), "not a square duct with an analytic constriction"),
+        (format!("measure = \"throat\"\nscene = \"D6\"\n{ok}[set]\n\"geometry.gap\" = 1.2\n"), "set.geometry.gap"),
+        (format!("measure = \"throat\"\nscene = \"D6\"\n{ok}[set]\n\"output.sections\" = [1.0]\n"), "set.output.sections"),
+        (format!("measure = \"throat\"\nscene = \"D6\"\n{ok}[dclab]\nchannel_width_um = 20\nflow_rate_uls = 1\nviscosity_mpas = 1\nthickness_um = 1\n"), "[dclab]: the dclab export is of steady tables only"),
         (format!("{ok}[dclab]\nchannel_width_um = 20\n"), "dclab.flow_rate_uls"),
         (format!("{ok}[dclab]\nchannel_width_um = -20\nflow_rate_uls = 1\nviscosity_mpas = 1\nthickness_um = 1\n"), "dclab.channel_width_um"),
-        (format!("measure = \"throat\"\n{ok}"), "measure"),
+        (format!("measure = \"passage\"\n{ok}"), "measure = \"passage\""),
     ] {
         let e = spec_err(&text);
         assert!(e.contains(want), "`{want}` not in: {e}");
@@ -509,13 +497,132 @@ fn the_sweep_of_a_table_sets_the_duct_side_and_ca_of_each_point() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// A throat table's point is the base constriction scaled by `s = W / H_0` as a whole (a
+/// similarity: walls, capsule start and end, grid), measured at the crossing of `x_c = 0`.
+#[test]
+fn the_sweep_of_a_throat_table_scales_the_whole_constriction_with_the_side() {
+    let dir = tmpdir("plan-throat");
+    let text = "measure = \"throat\"\nscene = \"D6\"\nfidelity = \"draft\"\n[axes]\na_over_w = [0.2, 0.25, 0.3]\nca = [0.1, 0.3]\n";
+    let spec = LutSpec::parse(&dir.join("t.toml"), text).unwrap();
+    let base = spec.base_scene().unwrap();
+    let plan = build::plan(&spec, &dir).unwrap();
+    assert_eq!(plan.points.len(), 6);
+    for (p, (a, ca)) in plan.points.iter().zip(spec.points()) {
+        let sc = &p.resolved;
+        let s = 1.0 / a / base.geometry.height;
+        let (g, g0) = (&sc.geometry, &base.geometry);
+        assert_eq!(sc.flow.ca, ca);
+        assert_eq!((g.height, g.depth), (1.0 / a, 1.0 / a));
+        let close = |x: f64, y: f64| (x - y).abs() <= 1e-12 * y.abs().max(1.0);
+        assert!(close(g.length, g0.length * s) && close(g.gap, g0.gap * s));
+        assert!(close(g.constriction_length, g0.constriction_length * s));
+        // The walls are the base walls scaled: at x s they are s times the base's at x.
+        for k in 0..=40 {
+            let x = -0.5 * g0.length + g0.length * k as f64 / 40.0;
+            let (b0, t0) = g0.walls_at(x);
+            let (b, t) = g.walls_at(x * s);
+            assert!(close(b, b0 * s) && close(t, t0 * s), "x = {x}");
+        }
+        assert!(close(sc.capsule.x, base.capsule.x * s));
+        assert!(close(sc.protocol.x_end, 0.25 * g0.constriction_length * s));
+        assert_eq!(sc.output.sections, [0.0]);
+        // W = 5 > 4 (a/W = 0.2): the grid grows with the scale in all three directions.
+        let r = &sc.resolution;
+        if a == 0.2 {
+            assert_eq!((r.global_nx, r.global_ny, r.global_nz), (80, 23, 23));
+        } else {
+            assert_eq!((r.global_ny, r.global_nz), (17, 17));
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The throat pair: events of perimeter [um] and velocity [m/s] on a table that is cubic in
+/// `(a/W, ln Ca)` invert exactly, through the units `P = (P/W) W` and `V = (V/U) U` with
+/// `U = Q / W^2` = 0.1 m/s; their noise propagates in those units (against finite differences
+/// of the inverse); the output names the pair's columns.
+#[test]
+fn perimeter_velocity_events_invert_through_their_units() {
+    // P/W = 2 pi s (1 + 0.3 s + 0.02 l), V/U = 1.8 - 0.9 s + 0.04 l: cubic, det J > 0.
+    let pv = |s: f64, ca: f64| {
+        let l = ca.ln();
+        (
+            2.0 * std::f64::consts::PI * s * (1.0 + 0.3 * s + 0.02 * l),
+            1.8 - 0.9 * s + 0.04 * l,
+        )
+    };
+    let mut t = synthetic(&lin_axis(0.15, 0.35, 6), &log_axis(0.05, 0.6, 7), |_, _| {
+        (1.0, 0.1)
+    });
+    for r in t.rows.iter_mut() {
+        (r.perimeter_over_w, r.v_cap_over_u) = pv(r.a_over_w, r.ca);
+    }
+    let u = phys().mean_velocity_m_s();
+    assert!((u - 0.1).abs() < 1e-15);
+    let (sigma_p, sigma_v) = (0.2, 0.003);
+    let opts = InvertOptions {
+        physical: phys(),
+        observables: Observables::PerimeterVelocity,
+        noise: [sigma_p, sigma_v],
+        thickness_um: None,
+    };
+    let ev = |s: f64, ca: f64| {
+        let (p, v) = pv(s, ca);
+        Event {
+            values: [p * 20.0, v * u],
+        }
+    };
+    let inv = |e: Event| invert_events(&t, &[e], &opts)[0];
+    let (s0, c0) = (0.27, 0.17);
+    let r = inv(ev(s0, c0));
+    assert_eq!(r.flag, Flag::Inside);
+    assert!((r.a_over_w - s0).abs() < 1e-10, "{}", r.a_over_w);
+    assert!((r.ca / c0 - 1.0).abs() < 1e-10, "{}", r.ca);
+    assert!((r.gs_n_m / gs_si(c0) - 1.0).abs() < 1e-10);
+    // Noise: |d ln Ca / dP| sigma_P and |d ln Ca / dV| sigma_V by central differences.
+    let e0 = ev(s0, c0);
+    let dl = |i: usize, h: f64| {
+        let (mut a, mut b) = (e0, e0);
+        a.values[i] += h;
+        b.values[i] -= h;
+        (inv(a).ca.ln() - inv(b).ca.ln()) / (2.0 * h)
+    };
+    let want = (dl(0, 1e-4) * sigma_p).hypot(dl(1, 1e-6) * sigma_v);
+    assert!(
+        (r.gs_rel_noise / want - 1.0).abs() < 1e-5,
+        "{} vs {want}",
+        r.gs_rel_noise
+    );
+    let csv = results_csv(&[r], Observables::PerimeterVelocity);
+    assert!(
+        csv.starts_with("event,perimeter_um,velocity_m_s,in_table"),
+        "{csv}"
+    );
+    // The events file of the pair: its columns are required, a velocity must be positive.
+    let dir = tmpdir("pv-events");
+    let p = dir.join("e.csv");
+    std::fs::write(&p, "perimeter_um,velocity_m_s\n40,0.15\n").unwrap();
+    let got = read_events(&p, Observables::PerimeterVelocity).unwrap();
+    assert_eq!(got[0].values, [40.0, 0.15]);
+    std::fs::write(&p, "perimeter_um,velocity_m_s\n40,0\n").unwrap();
+    let e = read_events(&p, Observables::PerimeterVelocity)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("velocity_m_s"), "{e}");
+    let e = read_events(&p, Observables::AreaDeform)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("area_um"), "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 #[test]
 fn bad_events_are_refused_naming_the_column_and_nothing_is_written() {
     let dir = tmpdir("events");
     let check = |name: &str, text: &str, line: Option<usize>, column: Option<&str>| {
         let p = dir.join(name);
         std::fs::write(&p, text).unwrap();
-        match read_events(&p) {
+        match read_events(&p, Observables::AreaDeform) {
             Err(DriverError::Events {
                 line: l, column: c, ..
             }) => {
@@ -552,11 +659,8 @@ fn bad_events_are_refused_naming_the_column_and_nothing_is_written() {
     let ok = dir.join("ok.csv");
     std::fs::write(&ok, "index,area_um,deform\n1, 50.5 ,0.02\n").unwrap();
     assert_eq!(
-        read_events(&ok).unwrap(),
-        [Event {
-            area_um: 50.5,
-            deform: 0.02
-        }]
+        read_events(&ok, Observables::AreaDeform).unwrap(),
+        [Event::area_deform(50.5, 0.02)]
     );
 
     // Through the command: exit code 2, the message names the column, no output file.
@@ -681,15 +785,12 @@ fn tiny_real_table_runs_end_to_end() {
     // Inverting a node's own observables returns the node (exact at nodes, Newton's 1e-9).
     let opts = InvertOptions {
         physical: phys(),
-        noise_area_um2: 0.0,
-        noise_deform: 0.0,
+        observables: Observables::AreaDeform,
+        noise: [0.0, 0.0],
         thickness_um: None,
     };
     for r in &t.rows {
-        let ev = Event {
-            area_um: r.area_over_w2 * 400.0,
-            deform: r.deform,
-        };
+        let ev = Event::area_deform(r.area_over_w2 * 400.0, r.deform);
         let res = invert_events(&t, &[ev], &opts)[0];
         assert_eq!(res.flag, Flag::Inside);
         assert!(
@@ -733,10 +834,7 @@ fn dclab_register_lut_loads_the_export_and_agrees_with_our_inversion() {
             let s0 = 0.1 + 0.3 * (0.1 + 0.8 * rng.next());
             let c0 = (0.05f64.ln() + 12f64.ln() * (0.1 + 0.8 * rng.next())).exp();
             let (f, g) = smooth(s0, c0);
-            events.push(Event {
-                area_um: f * 400.0,
-                deform: g,
-            });
+            events.push(Event::area_deform(f * 400.0, g));
             exact.push(3.0 * gs_si(c0) / (thickness * 1e-6) / 1e3);
         }
         let ours = invert_events(
@@ -744,18 +842,18 @@ fn dclab_register_lut_loads_the_export_and_agrees_with_our_inversion() {
             &events,
             &InvertOptions {
                 physical: phys(),
-                noise_area_um2: 0.0,
-                noise_deform: 0.0,
+                observables: Observables::AreaDeform,
+                noise: [0.0, 0.0],
                 thickness_um: Some(thickness),
             },
         );
         let areas: Vec<String> = events
             .iter()
-            .map(|e| format!("{:.17e}", e.area_um))
+            .map(|e| format!("{:.17e}", e.values[0]))
             .collect();
         let defs: Vec<String> = events
             .iter()
-            .map(|e| format!("{:.17e}", e.deform))
+            .map(|e| format!("{:.17e}", e.values[1]))
             .collect();
         let script = format!(
             "import numpy as np\n\

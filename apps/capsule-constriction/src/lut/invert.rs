@@ -1,8 +1,10 @@
-//! `invert`: per measured event `(area_um, deform)` the capsule radius `a` \[um\] and the surface
-//! shear modulus `Gs` \[N/m\], with an uncertainty, from a table at the measurement's channel
-//! width, flow rate and viscosity (docs/lut.md, Inversion).
+//! `invert`: per measured event `(area_um, deform)` (or the throat pair `(perimeter_um,
+//! velocity_m_s)`, [`Observables`]) the capsule radius `a` \[um\] and the surface shear modulus
+//! `Gs` \[N/m\], with an uncertainty, from a table at the measurement's channel width, flow rate
+//! and viscosity (docs/lut.md, Inversion).
 //!
-//! The event's observables in table units, `(area_um / W^2, ln deform)`, are inverted on the
+//! The event's observables in table units, `(area_um / W^2, ln deform)` (or `(perimeter_um / W,
+//! velocity / U)`), are inverted on the
 //! bicubic interpolant of the table over `(a/W, ln Ca)` ([`super::interp`]; `deform` itself
 //! instead of its logarithm on a table with a deformation `<= 0`,
 //! [`Table::deform_scale`]); then
@@ -29,6 +31,7 @@
 use std::path::{Path, PathBuf};
 
 use super::interp::{Interpolant, Inversion, Order};
+pub use super::table::Observables;
 use super::table::Table;
 use super::units::{Physical, young_modulus_kpa};
 use crate::error::DriverError;
@@ -37,10 +40,19 @@ use crate::plot::{Mark, Panel, PanelFigure, Series, render};
 /// One measured event.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Event {
-    /// Area of the convex contour \[um^2\].
-    pub area_um: f64,
-    /// Deformation `1 - circularity`.
-    pub deform: f64,
+    /// The two observables in the units of the pair's columns ([`Observables::columns`]):
+    /// area of the convex contour \[um^2\] and deformation `1 - circularity`, or perimeter of
+    /// the convex contour \[um\] and velocity \[m/s\].
+    pub values: [f64; 2],
+}
+
+impl Event {
+    /// An event of RT-DC's pair: area \[um^2\] and deformation.
+    pub fn area_deform(area_um: f64, deform: f64) -> Event {
+        Event {
+            values: [area_um, deform],
+        }
+    }
 }
 
 /// Options of the inversion.
@@ -48,10 +60,10 @@ pub struct Event {
 pub struct InvertOptions {
     /// Channel, flow and medium.
     pub physical: Physical,
-    /// Standard deviation of the measured area \[um^2\] (0: none).
-    pub noise_area_um2: f64,
-    /// Standard deviation of the measured deformation (0: none).
-    pub noise_deform: f64,
+    /// The pair of observables of the events.
+    pub observables: Observables,
+    /// Standard deviations of the two measured observables, in their columns' units (0: none).
+    pub noise: [f64; 2],
     /// Shell thickness \[um\] for the column `emodulus_kpa = 3 Gs / t`, if given.
     pub thickness_um: Option<f64>,
 }
@@ -112,13 +124,13 @@ fn events_err(
     }
 }
 
-/// Reads the events of a CSV file with a header naming the columns `area_um` and `deform`
-/// (other columns are ignored).
+/// Reads the events of a CSV file with a header naming the two columns of `obs` (`area_um`
+/// and `deform`, or `perimeter_um` and `velocity_m_s`; other columns are ignored).
 ///
 /// # Errors
 /// [`DriverError::Events`] naming the missing column, or the line and column of a value that
-/// is not a finite non-negative number (area: positive).
-pub fn read_events(path: &Path) -> Result<Vec<Event>, DriverError> {
+/// is not a finite non-negative number (area, perimeter, velocity: positive).
+pub fn read_events(path: &Path, obs: Observables) -> Result<Vec<Event>, DriverError> {
     let text = std::fs::read_to_string(path).map_err(|e| DriverError::io(path, e))?;
     let mut rdr = csv::ReaderBuilder::new()
         .trim(csv::Trim::All)
@@ -141,7 +153,10 @@ pub fn read_events(path: &Path) -> Result<Vec<Event>, DriverError> {
             )
         })
     };
-    let (ia, id) = (col("area_um")?, col("deform")?);
+    let names = obs.columns();
+    let (ia, id) = (col(names[0])?, col(names[1])?);
+    // The deformation may be 0 (a sphere); a length or a velocity may not.
+    let positive = [true, obs != Observables::AreaDeform];
     let mut out = Vec::new();
     for rec in rdr.records() {
         let rec = rec.map_err(|e| {
@@ -171,8 +186,10 @@ pub fn read_events(path: &Path) -> Result<Vec<Event>, DriverError> {
             Ok(v)
         };
         out.push(Event {
-            area_um: get(ia, "area_um", true)?,
-            deform: get(id, "deform", false)?,
+            values: [
+                get(ia, names[0], positive[0])?,
+                get(id, names[1], positive[1])?,
+            ],
         });
     }
     if out.is_empty() {
@@ -183,13 +200,16 @@ pub fn read_events(path: &Path) -> Result<Vec<Event>, DriverError> {
 
 /// Inverts every event on `table` (module doc).
 pub fn invert_events(table: &Table, events: &[Event], opts: &InvertOptions) -> Vec<EventResult> {
-    let interp: Interpolant = table.interpolant();
-    let scale = table.deform_scale();
+    let obs = opts.observables;
+    let interp: Interpolant = table.interpolant_of(obs);
+    let scale = table.second_scale(obs);
     let w = opts.physical.width_um;
+    let k = obs.to_physical(w, opts.physical.mean_velocity_m_s());
     events
         .iter()
         .map(|ev| {
-            let target = [ev.area_um / (w * w), scale.to_interp(ev.deform)];
+            let second = ev.values[1] / k[1];
+            let target = [ev.values[0] / k[0], scale.to_interp(second)];
             let mut r = EventResult {
                 event: *ev,
                 flag: Flag::Inside,
@@ -231,8 +251,8 @@ pub fn invert_events(table: &Table, events: &[Event], opts: &InvertOptions) -> V
                 [-j[1][0] / det, j[0][0] / det],
             ];
             let (sa, sd) = (
-                opts.noise_area_um2 / (w * w),
-                scale.sd_to_interp(ev.deform, opts.noise_deform),
+                opts.noise[0] / k[0],
+                scale.sd_to_interp(second, opts.noise[1] / k[1]),
             );
             let ds_n = (inv[0][0] * sa).hypot(inv[0][1] * sd);
             let dl_n = (inv[1][0] * sa).hypot(inv[1][1] * sd);
@@ -267,7 +287,8 @@ pub fn invert_events(table: &Table, events: &[Event], opts: &InvertOptions) -> V
         .collect()
 }
 
-/// Column names of the output CSV.
+/// Column names of the output CSV (the second and third: the pair's, [`Observables::columns`];
+/// here RT-DC's).
 pub const RESULT_COLUMNS: [&str; 15] = [
     "event",
     "area_um",
@@ -287,8 +308,8 @@ pub const RESULT_COLUMNS: [&str; 15] = [
 ];
 
 /// The output CSV (one row per event, in input order; empty cells where a value is not
-/// defined).
-pub fn results_csv(results: &[EventResult]) -> String {
+/// defined), the events' columns named as those of `obs`.
+pub fn results_csv(results: &[EventResult], obs: Observables) -> String {
     let f = |v: f64| {
         if v.is_finite() {
             format!("{v:?}")
@@ -296,7 +317,9 @@ pub fn results_csv(results: &[EventResult]) -> String {
             String::new()
         }
     };
-    let mut s = RESULT_COLUMNS.join(",");
+    let mut cols = RESULT_COLUMNS;
+    cols[1..3].copy_from_slice(&obs.columns());
+    let mut s = cols.join(",");
     s.push('\n');
     for (i, r) in results.iter().enumerate() {
         let (flag, note) = match r.flag {
@@ -320,8 +343,8 @@ pub fn results_csv(results: &[EventResult]) -> String {
         };
         let vals = [
             (i + 1).to_string(),
-            f(r.event.area_um),
-            f(r.event.deform),
+            f(r.event.values[0]),
+            f(r.event.values[1]),
             (r.flag == Flag::Inside).to_string(),
             flag.to_string(),
             f(r.a_um),
@@ -341,27 +364,30 @@ pub fn results_csv(results: &[EventResult]) -> String {
     s
 }
 
-/// The isoelastic lines of the table at the measurement's channel (deformation against area
-/// at constant `Gs`, i.e. constant `Ca`: one line per table `Ca`, the bicubic interpolant along
-/// `a/W`) with the events on top (inside: black points; outside: orange). Writes `STEM.png`
-/// (and `STEM.svg`).
+/// The isoelastic lines of the table at the measurement's channel (deformation against area,
+/// or velocity against perimeter, at constant `Gs`, i.e. constant `Ca`: one line per table
+/// `Ca`, the bicubic interpolant along `a/W`) with the events on top (inside: black points;
+/// outside: orange). Writes `STEM.png` (and `STEM.svg`).
 pub fn isoelastics_figure(
     table: &Table,
     physical: &Physical,
+    obs: Observables,
     results: &[EventResult],
     stem: &Path,
     svg: bool,
 ) -> Result<Vec<PathBuf>, DriverError> {
-    let interp = table.interpolant();
-    let scale = table.deform_scale();
+    let interp = table.interpolant_of(obs);
+    let scale = table.second_scale(obs);
     let w = physical.width_um;
+    let unit = obs.to_physical(w, physical.mean_velocity_m_s());
+    let [xlabel, ylabel] = obs.labels();
     let mut panel = Panel::new(
         format!(
             "W = {} um, Q = {} uL/s, eta = {} mPa s",
             w, physical.flow_rate_uls, physical.viscosity_mpas
         ),
-        "area [um^2]",
-        "deformation",
+        xlabel,
+        ylabel,
     );
     let (s0, s1) = (interp.s[0], *interp.s.last().unwrap_or(&interp.s[0]));
     for (k, &ca) in table.ca.iter().enumerate() {
@@ -370,7 +396,10 @@ pub fn isoelastics_figure(
             .map(|i| {
                 let s = s0 + (s1 - s0) * i as f64 / 60.0;
                 let e = interp.evaluate(s, l, Order::Cubic);
-                (e.value[0] * w * w, scale.from_interp(e.value[1]))
+                (
+                    e.value[0] * unit[0],
+                    scale.from_interp(e.value[1]) * unit[1],
+                )
             })
             .collect();
         let gs = physical.shear_modulus_n_m(ca);
@@ -385,7 +414,7 @@ pub fn isoelastics_figure(
         results
             .iter()
             .filter(|r| (r.flag == Flag::Inside) == inside)
-            .map(|r| (r.event.area_um, r.event.deform))
+            .map(|r| (r.event.values[0], r.event.values[1]))
             .collect()
     };
     panel

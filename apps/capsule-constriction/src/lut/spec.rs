@@ -1,13 +1,24 @@
 //! The table file `LUT.toml` (docs/lut.md): a base scene (default the straight square `duct`),
-//! the two axes `a_over_w` and `ca`, fixed scene overrides, and the optional parameters of the
-//! dclab export; and its translation into a sweep (one explicit run per grid point).
+//! what is measured (`measure`), the two axes `a_over_w` and `ca`, fixed scene overrides, and
+//! the optional parameters of the dclab export; and its translation into a sweep (one explicit
+//! run per grid point).
 //!
 //! In the runs the capsule radius is 1, so a point `(a/W, Ca)` is the base scene with the duct
-//! side `W = 1 / (a/W)` (`geometry.height = geometry.depth = W`) and `flow.ca = Ca`; the mean
-//! velocity stays `U = 1`. With `scale_grid = true` (default) the Chebyshev counts across the
-//! section (`resolution.global_ny`, `global_nz`) grow with `W` beyond the base scene's side, so
-//! the mesh spacing relative to the capsule (and to the smoothing width `1/alpha`) stays that of
-//! the base scene.
+//! side `W = 1 / (a/W)` and `flow.ca = Ca`; the mean velocity stays `U = 1`.
+//!
+//! - `measure = "steady"` (a straight square duct): `geometry.height = geometry.depth = W`;
+//!   the steady shape at the end of the hold.
+//! - `measure = "throat"` (a square duct with a constriction, `spanwise = "walls"`): the whole
+//!   geometry is the base scene's scaled by `s = W / H_0` (`H_0` the base side): channel
+//!   length, side, constriction length, gap, offset `yb`, corner radius, the capsule's start
+//!   `capsule.x` and the end `protocol.x_end = l s / 4` (a quarter of the constriction past the
+//!   throat: the table needs nothing after it); `output.sections = [0]` (a fixed override),
+//!   and the capsule as it crosses `x_c = 0` is measured (`summary.json`'s `at_sections`).
+//!
+//! With `scale_grid = true` (default) the grid counts grow with `W` beyond the base scene's
+//! side (across the section, `resolution.global_ny`, `global_nz`; for `throat` also
+//! `global_nx` along the scaled length), so the mesh spacing relative to the capsule (and to the
+//! smoothing width `1/alpha`) stays that of the base scene.
 
 use std::path::{Path, PathBuf};
 
@@ -21,7 +32,28 @@ use crate::sweep::{SweepSpec, range_parts, range_values};
 pub enum Measure {
     /// The end of the hold: the steady shape in the straight duct.
     Steady,
+    /// The passage: the capsule as its centroid crosses the constriction's centre `x_c = 0`.
+    Throat,
 }
+
+impl Measure {
+    /// The name in the table file and `table.json`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Measure::Steady => "steady",
+            Measure::Throat => "throat",
+        }
+    }
+}
+
+/// The geometry keys a `throat` table scales (with `geometry.height`, `geometry.depth`).
+const THROAT_SCALED: [&str; 5] = [
+    "geometry.length",
+    "geometry.constriction_length",
+    "geometry.gap",
+    "geometry.yb",
+    "geometry.corner_radius",
+];
 
 /// Physical parameters of the dclab export (`[dclab]`).
 #[derive(Clone, Debug, PartialEq)]
@@ -203,12 +235,14 @@ impl LutSpec {
         let fidelity = string("fidelity")?;
         let measure = match string("measure")?.as_deref() {
             None | Some("steady") => Measure::Steady,
+            Some("throat") => Measure::Throat,
             Some(other) => {
                 return Err(bad(
                     path,
                     format!(
-                        "measure = \"{other}\": only \"steady\" (the end of the hold in a \
-                         straight duct) is available"
+                        "measure = \"{other}\": allowed are \"steady\" (the end of the hold in \
+                         a straight duct) and \"throat\" (the crossing of x_c = 0 in a duct \
+                         with a constriction)"
                     ),
                 ));
             }
@@ -272,7 +306,25 @@ impl LutSpec {
                     format!("set.{k}: this key is set by the table's axes (a_over_w, ca)"),
                 ));
             }
+            let throat_key = THROAT_SCALED.contains(&k.as_str())
+                || matches!(
+                    k.as_str(),
+                    "capsule.x" | "protocol.x_end" | "output.sections" | "resolution.global_nx"
+                );
+            if measure == Measure::Throat && throat_key {
+                return Err(bad(
+                    path,
+                    format!(
+                        "set.{k}: a throat table scales this key with the duct side W (set it \
+                         in the base scene instead)"
+                    ),
+                ));
+            }
             set.push(format!("{k}={v}"));
+        }
+        if measure == Measure::Throat {
+            // The measured crossing (a list: a fixed override of every run, not a sweep axis).
+            set.push("output.sections=[0.0]".into());
         }
         let dclab = match t.get("dclab") {
             None => None,
@@ -331,16 +383,46 @@ impl LutSpec {
             measure,
             dclab,
         };
-        // The base scene must resolve with the fixed overrides and be a straight duct.
+        // The base scene must resolve with the fixed overrides and be a straight duct (steady)
+        // or a duct with an analytic constriction (throat).
         let base = spec.base_scene()?;
-        if !(base.geometry.straight() && base.geometry.side_walls()) {
+        let g = &base.geometry;
+        match measure {
+            Measure::Steady if !(g.straight() && g.side_walls()) => {
+                return Err(bad(
+                    path,
+                    format!(
+                        "scene `{}` is not a straight square duct (geometry.kind = \"duct\"): \
+                         a steady table needs one (a constriction: measure = \"throat\")",
+                        spec.scene
+                    ),
+                ));
+            }
+            Measure::Throat
+                if g.straight()
+                    || !g.side_walls()
+                    || g.kind == crate::scene::GeometryKind::Tabulated
+                    || g.height != g.depth =>
+            {
+                return Err(bad(
+                    path,
+                    format!(
+                        "scene `{}` is not a square duct with an analytic constriction \
+                         (geometry.kind = \"constriction\" or \"step\", spanwise = \"walls\", \
+                         depth = height): a throat table needs one, since the flow rate of the \
+                         units is Q = U W^2",
+                        spec.scene
+                    ),
+                ));
+            }
+            _ => {}
+        }
+        if measure == Measure::Throat && spec.dclab.is_some() {
             return Err(bad(
                 path,
-                format!(
-                    "scene `{}` is not a straight square duct (geometry.kind = \"duct\"): only \
-                     duct tables are available",
-                    spec.scene
-                ),
+                "[dclab]: the dclab export is of steady tables only (dclab reads its tables as \
+                 the shape in the straight measurement channel; a throat table's pair is \
+                 inverted by `capsule-constriction invert --observables perimeter-velocity`)",
             ));
         }
         Ok(spec)
@@ -361,7 +443,8 @@ impl LutSpec {
     }
 
     /// The scene overrides of the point `(a/W, Ca)` (after the fixed ones): the duct side, the
-    /// capillary number and, with `scale_grid`, the section's grid counts.
+    /// capillary number, for `throat` the rest of the scaled geometry and protocol, and, with
+    /// `scale_grid`, the grid counts (module doc).
     pub fn point_overrides(
         &self,
         base: &crate::scene::Scene,
@@ -375,6 +458,28 @@ impl LutSpec {
             ("geometry.height".to_string(), toml::Value::Float(w)),
         ];
         let w0 = base.geometry.height;
+        let s = w / w0;
+        if self.measure == Measure::Throat {
+            let g = &base.geometry;
+            let scaled = [
+                g.length,
+                g.constriction_length,
+                g.gap,
+                g.yb,
+                g.corner_radius,
+            ];
+            for (k, v) in THROAT_SCALED.iter().zip(scaled) {
+                out.push((k.to_string(), toml::Value::Float(v * s)));
+            }
+            let f = |k: &str, v: f64| (k.to_string(), toml::Value::Float(v));
+            out.push(f("capsule.x", base.capsule.x * s));
+            out.push(f("protocol.x_end", 0.25 * g.constriction_length * s));
+            if self.scale_grid && s > 1.0 {
+                // Even: the Fourier count of a real transform.
+                let nx = 2 * (0.5 * base.resolution.global_nx as f64 * s).ceil() as i64;
+                out.push(("resolution.global_nx".into(), toml::Value::Integer(nx)));
+            }
+        }
         if self.scale_grid && w > w0 {
             let r = &base.resolution;
             let ny = odd_ceil(r.global_ny as f64 * w / w0).max(r.global_ny);

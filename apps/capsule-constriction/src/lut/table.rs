@@ -1,6 +1,6 @@
-//! The table itself: one row per grid point `(a/W, Ca)` with the steady observables in units of
-//! the duct side `W` and the mean velocity `U`, read from the finished runs of the table's
-//! sweep; written as `table.csv` (the rows) and `table.json` (the metadata: geometry, law,
+//! The table itself: one row per grid point `(a/W, Ca)` with the observables (steady, or at the
+//! throat: [`super::spec::Measure`]) in units of the duct side `W` and the mean velocity `U`
+//! (in the straight part), read from the finished runs of the table's sweep; written as `table.csv` (the rows) and `table.json` (the metadata: geometry, law,
 //! `Cb`, fidelity, code version, units, definitions), and read back from a table directory.
 //!
 //! Scaling from a run (lengths in capsule radii, `W = 1/(a/W)` radii): `area_over_w2 =
@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 
 use serde_json::json;
 
-use super::spec::LutSpec;
+use super::spec::{LutSpec, Measure};
 use crate::error::DriverError;
 use crate::output::write_atomic;
 use crate::summary::Summary;
@@ -48,7 +48,7 @@ pub const COLUMNS: [(&str, &str); 13] = [
     ),
     (
         "v_cap_over_u",
-        "steady capsule velocity (volume centroid) over the mean velocity U",
+        "capsule velocity (volume centroid) over the mean velocity U of the straight part",
     ),
     ("area_ratio_ref", "membrane surface area over 4 pi a^2"),
     ("t_steady", "end of the hold (units a/U)"),
@@ -156,18 +156,56 @@ fn f(v: f64) -> String {
 }
 
 /// The text of the definitions and units (also in docs/lut.md).
-pub fn definitions() -> serde_json::Value {
+pub fn definitions(measure: Measure) -> serde_json::Value {
+    let when = match measure {
+        Measure::Steady => {
+            "steady: the shape at the end of the hold (the co-moving steady state of the free \
+             capsule in the straight duct)"
+        }
+        Measure::Throat => {
+            "throat: the shape and velocity as the capsule's volume centroid crosses the \
+             constriction's centre x_c = 0, after a hold to the steady state upstream and the \
+             release (docs/model.md, Run protocol); a_over_w, t_steady and converged refer to \
+             the hold"
+        }
+    };
     json!({
+        "measure": when,
         "contour": "the outline of the projection of the membrane on the x-y plane (x the flow \
                     direction, y a transverse axis; the camera looks along z), as an RT-DC \
                     camera sees it; area and perimeter are those of its convex hull, as dclab's \
                     area_um and deform",
         "deform": "1 - circularity, circularity = 2 sqrt(pi A) / P (A, P of the convex hull)",
-        "steady": "the shape at the end of the hold (the co-moving steady state of the free \
-                   capsule in the straight duct)",
         "ca": "Ca = mu U / Gs, Gs the membrane's surface shear modulus (not Es = 3 Gs)",
         "a_over_w": "radius a of the initial spherical capsule over the duct side W",
     })
+}
+
+/// The geometry block of `table.json`: a straight duct's length in radii at the first point,
+/// or a constriction's shape in units of the side `W` (the same at every point).
+fn geometry_meta(measure: Measure, g: &crate::scene::GeometryConfig) -> serde_json::Value {
+    match measure {
+        Measure::Steady => json!({
+            "kind": "straight square duct, side W = 1/(a/W) capsule radii",
+            "length": g.length,
+            "spanwise": "walls",
+        }),
+        Measure::Throat => {
+            let w = g.height;
+            json!({
+                "kind": "square duct of side W with a constriction centred at x = 0; lengths \
+                         over W, the same at every point (the geometry scales with W)",
+                "shape": g.kind,
+                "length_over_w": g.length / w,
+                "constriction_length_over_w": g.constriction_length / w,
+                "gap_over_w": g.gap / w,
+                "yb_over_w": g.yb / w,
+                "exponent": g.exponent,
+                "corner_radius_over_w": g.corner_radius / w,
+                "spanwise": "walls",
+            })
+        }
+    }
 }
 
 impl Table {
@@ -188,11 +226,20 @@ impl Table {
             let summary: Option<Summary> = std::fs::read_to_string(&file)
                 .ok()
                 .and_then(|t| serde_json::from_str(&t).ok());
-            let st = summary
-                .as_ref()
-                .filter(|s| s.finished)
-                .and_then(|s| s.steady.as_ref());
-            let Some((st, pc)) = st.and_then(|st| st.projected.map(|pc| (st, pc))) else {
+            let done = summary.as_ref().filter(|s| s.finished);
+            let st = done.and_then(|s| s.steady.as_ref());
+            // The projected contour and the capsule velocity of what is measured.
+            let measured = match spec.measure {
+                Measure::Steady => st.and_then(|st| st.projected.map(|pc| (st, pc, st.v_cap))),
+                Measure::Throat => st.and_then(|st| {
+                    done?
+                        .at_sections
+                        .iter()
+                        .find(|a| a.x == 0.0)
+                        .map(|a| (st, a.projected, a.row.v_cap))
+                }),
+            };
+            let Some((st, pc, v_cap)) = measured else {
                 missing.push(p.dir.clone());
                 continue;
             };
@@ -205,7 +252,7 @@ impl Table {
                 circularity: pc.circularity,
                 length_over_w: pc.length_x * s,
                 height_over_w: pc.height_y * s,
-                v_cap_over_u: st.v_cap,
+                v_cap_over_u: v_cap,
                 area_ratio_ref: st.area_ratio_ref,
                 t_steady: st.t_steady,
                 converged: st.converged,
@@ -216,10 +263,11 @@ impl Table {
             return Err(bad(
                 &plan.dir,
                 format!(
-                    "{} of {} points have no finished run with a steady projected contour \
+                    "{} of {} points have no finished run with a {} projected contour \
                      (run `capsule-constriction lut` again, or wait for the Slurm tasks): {}",
                     missing.len(),
                     pts.len(),
+                    spec.measure.name(),
                     missing.join(", ")
                 ),
             ));
@@ -232,13 +280,9 @@ impl Table {
             "table_file": spec.path.display().to_string(),
             "program": ProgramInfo::this(),
             "created": crate::sweep::utc_iso(std::time::SystemTime::now()),
-            "measure": "steady",
+            "measure": spec.measure.name(),
             "base_scene": spec.scene,
-            "geometry": {
-                "kind": "straight square duct, side W = 1/(a/W) capsule radii",
-                "length": first.geometry.length,
-                "spanwise": "walls",
-            },
+            "geometry": geometry_meta(spec.measure, &first.geometry),
             "membrane": {
                 "law": first.membrane.law,
                 "skalak_c": first.membrane.skalak_c,
@@ -256,7 +300,7 @@ impl Table {
                 "times": "a / U",
                 "ca": "mu U / Gs; physical Gs = eta U / Ca [N/m] with U = Q / W^2",
             },
-            "definitions": definitions(),
+            "definitions": definitions(spec.measure),
             "columns": COLUMNS.iter().map(|(k, v)| json!({"name": k, "meaning": v})).collect::<Vec<_>>(),
             "dclab": spec.dclab.as_ref().map(|d| json!({
                 "channel_width_um": d.channel_width_um,
@@ -442,16 +486,90 @@ impl Table {
     /// The interpolant of `(area_over_w2, deform)` over `(a/W, ln Ca)`, the deformation on the
     /// scale of [`Table::deform_scale`].
     pub fn interpolant(&self) -> super::interp::Interpolant {
-        let scale = self.deform_scale();
+        self.interpolant_of(Observables::AreaDeform)
+    }
+
+    /// The scale of the second observable of `obs` in its interpolant: the deformation's
+    /// ([`Table::deform_scale`]), the velocity's linear.
+    pub fn second_scale(&self, obs: Observables) -> DeformScale {
+        match obs {
+            Observables::AreaDeform => self.deform_scale(),
+            Observables::PerimeterVelocity => DeformScale::Linear,
+        }
+    }
+
+    /// The interpolant of the pair `obs` in table units over `(a/W, ln Ca)`, the second
+    /// observable on the scale of [`Table::second_scale`].
+    pub fn interpolant_of(&self, obs: Observables) -> super::interp::Interpolant {
+        let scale = self.second_scale(obs);
+        let (f, g): (Vec<f64>, Vec<f64>) = self
+            .rows
+            .iter()
+            .map(|r| {
+                let [a, b] = obs.table_values(r);
+                (a, scale.to_interp(b))
+            })
+            .unzip();
         super::interp::Interpolant {
             s: self.a_over_w.clone(),
             l: self.ca.iter().map(|c| c.ln()).collect(),
-            f: self.rows.iter().map(|r| r.area_over_w2).collect(),
-            g: self
-                .rows
-                .iter()
-                .map(|r| scale.to_interp(r.deform))
-                .collect(),
+            f,
+            g,
+        }
+    }
+}
+
+/// The pair of observables an inversion reads (`invert --observables`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Observables {
+    /// RT-DC's pair: the projected contour's area `area_um` \[um^2\] and `deform`; in table
+    /// units `area_over_w2` and `deform`.
+    AreaDeform,
+    /// The study's throat pair: the projected contour's perimeter `perimeter_um` \[um\] and the
+    /// capsule velocity `velocity_m_s` \[m/s\]; in table units `perimeter_over_w` and
+    /// `v_cap_over_u`.
+    PerimeterVelocity,
+}
+
+impl Observables {
+    /// The name of `--observables`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Observables::AreaDeform => "area-deform",
+            Observables::PerimeterVelocity => "perimeter-velocity",
+        }
+    }
+
+    /// The events' column names, in order.
+    pub fn columns(self) -> [&'static str; 2] {
+        match self {
+            Observables::AreaDeform => ["area_um", "deform"],
+            Observables::PerimeterVelocity => ["perimeter_um", "velocity_m_s"],
+        }
+    }
+
+    /// The axis labels of the figure, in order.
+    pub fn labels(self) -> [&'static str; 2] {
+        match self {
+            Observables::AreaDeform => ["area [um^2]", "deformation"],
+            Observables::PerimeterVelocity => ["perimeter [um]", "velocity [m/s]"],
+        }
+    }
+
+    /// The pair at a table row, in table units.
+    pub fn table_values(self, r: &TableRow) -> [f64; 2] {
+        match self {
+            Observables::AreaDeform => [r.area_over_w2, r.deform],
+            Observables::PerimeterVelocity => [r.perimeter_over_w, r.v_cap_over_u],
+        }
+    }
+
+    /// The factors from table units to the events' units at channel width `w` \[um\] and mean
+    /// velocity `u` \[m/s\]: `W^2` and 1, or `W` and `U`.
+    pub fn to_physical(self, w: f64, u: f64) -> [f64; 2] {
+        match self {
+            Observables::AreaDeform => [w * w, 1.0],
+            Observables::PerimeterVelocity => [w, u],
         }
     }
 }

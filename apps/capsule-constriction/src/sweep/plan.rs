@@ -106,7 +106,27 @@ pub fn dir_name(
     let name = parts.join("_");
     // The index first, then a '-' (so `ls` sorts the points in order and the name reads as in
     // docs/sweeps.md: `0003-flow.ca=0.1`).
-    name.replacen('_', "-", 1)
+    let name = name.replacen('_', "-", 1);
+    if name.len() <= MAX_DIR_NAME {
+        return name;
+    }
+    // Too long for a file name (255 bytes on common file systems; a throat table varies 13
+    // keys): the beginning, then a hash of the whole name, which keeps names distinct.
+    let mut cut = MAX_DIR_NAME - 17;
+    while !name.is_char_boundary(cut) {
+        cut -= 1;
+    }
+    format!("{}~{:016x}", &name[..cut], fnv1a(name.as_bytes()))
+}
+
+/// Longest run directory name [`dir_name`] writes out in full.
+pub const MAX_DIR_NAME: usize = 240;
+
+/// The 64-bit FNV-1a hash (stable across platforms and releases, unlike `std`'s hasher).
+fn fnv1a(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
+    })
 }
 
 /// Every key of a resolved scene with its value (flattened dotted keys).
@@ -269,5 +289,32 @@ mod tests {
         assert_eq!(dir_name(3, 4, None, &v), "0003-flow.ca=0.1");
         assert_eq!(dir_name(12, 4, Some("S6"), &v), "0012-S6_flow.ca=0.1");
         assert_eq!(dir_name(0, 4, None, &[]), "0000");
+        // Thirteen long keys (a throat table's point): cut to MAX_DIR_NAME with a hash of the
+        // whole name, so that names differing only after the cut stay distinct.
+        let long = |last: f64| -> Vec<(String, toml::Value)> {
+            (0..13)
+                .map(|i| {
+                    let v = if i == 12 { last } else { 1.0 / 3.0 };
+                    (
+                        format!("geometry.constriction_length_{i}"),
+                        toml::Value::Float(v),
+                    )
+                })
+                .collect()
+        };
+        let (a, b) = (
+            dir_name(1, 4, None, &long(0.5)),
+            dir_name(1, 4, None, &long(0.6)),
+        );
+        assert!(
+            a.len() == MAX_DIR_NAME && b.len() == MAX_DIR_NAME,
+            "{}",
+            a.len()
+        );
+        assert!(a.starts_with("0001-geometry.constriction_length_0=0.333333_"));
+        assert_ne!(a, b);
+        assert_eq!(a[..MAX_DIR_NAME - 17], b[..MAX_DIR_NAME - 17]);
+        // The hash is FNV-1a (stable): its published value for "a".
+        assert_eq!(fnv1a(b"a"), 0xaf63_dc4c_8601_ec8c);
     }
 }

@@ -312,8 +312,14 @@ impl SweepSpec {
         flatten_leaves("", &table("set")?, &mut set_leaves);
         let mut set = Vec::new();
         for (k, v) in set_leaves {
-            if !is_scalar(&v) {
-                return Err(bad(path, format!("set.{k}: {v} is not a single value")));
+            // A fixed override may be a list of numbers (`output.sections`); an axis may not.
+            let numbers = matches!(&v, toml::Value::Array(l)
+                if l.iter().all(|x| matches!(x, toml::Value::Float(_) | toml::Value::Integer(_))));
+            if !(is_scalar(&v) || numbers) {
+                return Err(bad(
+                    path,
+                    format!("set.{k}: {v} is not a single value or a list of numbers"),
+                ));
             }
             set.push(format!("{k}={v}"));
         }
@@ -448,5 +454,27 @@ mod tests {
         assert_eq!(pts[1].varied[1].1, toml::Value::Float(0.5));
         assert_eq!(pts[2].varied[0].1, toml::Value::Integer(2));
         assert_eq!(pts[6].scene, "S6");
+    }
+
+    #[test]
+    fn a_fixed_override_may_be_a_list_of_numbers_an_axis_value_may_not() {
+        let ok = "[set]\n\"output.sections\" = [0.0, 1.5]\n[vary]\nflow.ca = [0.1, 0.2]\n";
+        let spec = SweepSpec::parse(Path::new("t.toml"), ok).unwrap();
+        assert_eq!(spec.set, ["output.sections=[0.0, 1.5]"]);
+        for (text, want) in [
+            (
+                "[set]\n\"output.sections\" = [\"a\"]\n",
+                "set.output.sections",
+            ),
+            (
+                "[vary]\n\"output.sections\" = [[0.0], [1.0]]\n",
+                "vary.output.sections",
+            ),
+        ] {
+            let e = SweepSpec::parse(Path::new("t.toml"), text)
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains(want), "`{want}` not in {e}");
+        }
     }
 }
