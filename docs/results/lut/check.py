@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Interpolation error of a lookup table against direct runs at off-grid points.
 
-    python3 docs/results/lut/check.py CHECK_DIR TABLE_DIR [BINARY]
+    python3 docs/results/lut/check.py CHECK_DIR TABLE_DIR [BINARY] [--observables perimeter-velocity]
 
 CHECK_DIR is a table built by `capsule-constriction lut` at off-grid points (for example
 scenes/lut-rtdc-20um-check.toml: the cell centres of scenes/lut-rtdc-20um-small.toml), TABLE_DIR
@@ -9,7 +9,9 @@ the table under test. Each check run's steady observables (projected area and de
 the physical units of TABLE_DIR's dclab block) are inverted through TABLE_DIR with
 `capsule-constriction invert` (no measurement noise); the inverted Ca and a/W are compared with
 the run's own. At a fixed channel, flow rate and viscosity Gs = eta U / Ca, so the relative
-error of Gs is Ca_true / Ca_inverted - 1. Prints a Markdown table and a summary.
+error of Gs is Ca_true / Ca_inverted - 1. With `--observables perimeter-velocity` the pair
+inverted is the perimeter and the capsule velocity instead (a throat table's: U = Q / W^2).
+Prints a Markdown table and a summary.
 """
 import csv
 import json
@@ -25,44 +27,57 @@ def rows(path):
 
 
 def main():
-    if len(sys.argv) < 3:
+    args = sys.argv[1:]
+    obs = "area-deform"
+    if "--observables" in args:
+        i = args.index("--observables")
+        obs = args[i + 1]
+        del args[i:i + 2]
+    if len(args) < 2:
         print(__doc__)
         sys.exit(2)
-    check, table = sys.argv[1], sys.argv[2]
-    binary = sys.argv[3] if len(sys.argv) > 3 else "capsule-constriction"
+    check, table = args[0], args[1]
+    binary = args[2] if len(args) > 2 else "capsule-constriction"
     meta = json.load(open(os.path.join(table, "table.json")))
     d = meta.get("dclab") or {}
     width = d.get("channel_width_um", 20.0)
     flow = d.get("flow_rate_uls", 0.04)
     visc = d.get("viscosity_mpas", 15.0)
+    u = flow * 1e-9 / (width * 1e-6) ** 2  # m/s
+    if obs == "perimeter-velocity":
+        cols = (("perimeter_um", "perimeter_over_w", width), ("velocity_m_s", "v_cap_over_u", u))
+        head = "perimeter [um] | velocity [m/s]"
+    else:
+        cols = (("area_um", "area_over_w2", width * width), ("deform", "deform", 1.0))
+        head = "area [um^2] | deform"
     pts = rows(os.path.join(check, "table.csv"))
     with tempfile.TemporaryDirectory() as tmp:
         ev = os.path.join(tmp, "events.csv")
         with open(ev, "w") as f:
-            f.write("area_um,deform\n")
+            f.write(f"{cols[0][0]},{cols[1][0]}\n")
             for p in pts:
-                f.write(f"{float(p['area_over_w2']) * width * width!r},{float(p['deform'])!r}\n")
+                f.write(",".join(repr(float(p[k]) * s) for _, k, s in cols) + "\n")
         out = os.path.join(tmp, "events.gs.csv")
-        subprocess.run([binary, "invert", ev, "--table", table, "--width", str(width),
-                        "--flow-rate", str(flow), "--viscosity", str(visc), "-o", out],
-                       check=True, stdout=subprocess.DEVNULL)
+        subprocess.run([binary, "invert", ev, "--table", table, "--observables", obs,
+                        "--width", str(width), "--flow-rate", str(flow), "--viscosity", str(visc),
+                        "-o", out], check=True, stdout=subprocess.DEVNULL)
         res = rows(out)
-    print("| a/W | Ca | deform | area [um^2] | a/W inverted | Ca inverted | error Gs | error a | "
+    print(f"| a/W | Ca | {head} | a/W inverted | Ca inverted | error Gs | error a | "
           "stated interpolation uncertainty of Gs | error within it |")
     print("|---|---|---|---|---|---|---|---|---|---|")
     errs = []
     for p, r in zip(pts, res):
         aw, ca = float(p["a_over_w"]), float(p["ca"])
-        area = float(p["area_over_w2"]) * width * width
+        o1, o2 = (float(p[k]) * s for _, k, s in cols)
         if r["in_table"] != "true":
-            print(f"| {aw:.4g} | {ca:.4g} | {float(p['deform']):.4g} | {area:.4g} | outside | | | | | |")
+            print(f"| {aw:.4g} | {ca:.4g} | {o1:.4g} | {o2:.4g} | outside | | | | | |")
             continue
         aw_i, ca_i = float(r["a_over_w"]), float(r["ca"])
         e_gs = ca / ca_i - 1.0
         e_a = aw_i / aw - 1.0
         u = float(r["gs_rel_interpolation"]) if r["gs_rel_interpolation"] else float("nan")
         errs.append((abs(e_gs), abs(e_a), abs(e_gs) <= u))
-        print(f"| {aw:.4g} | {ca:.4g} | {float(p['deform']):.4g} | {area:.4g} | {aw_i:.4g} | "
+        print(f"| {aw:.4g} | {ca:.4g} | {o1:.4g} | {o2:.4g} | {aw_i:.4g} | "
               f"{ca_i:.4g} | {e_gs:+.2%} | {e_a:+.2%} | {u:.2%} | {'yes' if abs(e_gs) <= u else 'no'} |")
     if errs:
         g = sorted(e[0] for e in errs)

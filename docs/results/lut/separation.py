@@ -18,11 +18,17 @@ inverted with `capsule-constriction invert` three times:
 its `gs_rel_noise` column is the standard deviation of ln Ca (= the relative one of Gs) that the
 noise causes. A noise in events' units that is the same for every event cannot be given as 1 %
 of each event's value, so runs 1 and 2 use a noise of 1 unit and scale the linear result by
-1 % of the event's value. `--within` keeps the nodes inside a range of `a/W` and `Ca` (to
+1 % of the event's value.
+
+A second table is the sensitivity of each observable alone to Ca at a known size: the slope
+`d ln(o) / d ln(Ca)` at fixed `a/W` along the table's nodes (central differences, one-sided at
+the ends), and the error of Gs that 1 % noise in `o` causes when the size is known
+(`0.01 / |slope|`). `--within` keeps the nodes inside a range of `a/W` and `Ca` (to
 compare tables over their common range). Prints one Markdown table (median and range over the
 nodes).
 """
 import csv
+import math
 import os
 import statistics
 import subprocess
@@ -43,6 +49,14 @@ PAIRS = {
 def rows(path):
     with open(path) as f:
         return list(csv.DictReader(line for line in f if not line.startswith("#")))
+
+
+def select(events, within):
+    if not within:
+        return events
+    lo_a, hi_a, lo_c, hi_c = within
+    return [r for r in events if lo_a - 1e-9 <= float(r["a_over_w"]) <= hi_a + 1e-9
+            and lo_c * (1 - 1e-9) <= float(r["ca"]) <= hi_c * (1 + 1e-9)]
 
 
 def invert(binary, table, pair, events, noise, tmp):
@@ -85,11 +99,7 @@ def main():
     print("| table | pair | nodes inside | 1 % in the first | 1 % in the second | example noise |")
     print("|---|---|---|---|---|---|")
     for table in args:
-        events = rows(os.path.join(table, "table.csv"))
-        if within:
-            lo_a, hi_a, lo_c, hi_c = within
-            events = [r for r in events if lo_a - 1e-9 <= float(r["a_over_w"]) <= hi_a + 1e-9
-                      and lo_c * (1 - 1e-9) <= float(r["ca"]) <= hi_c * (1 + 1e-9)]
+        events = select(rows(os.path.join(table, "table.csv")), within)
         name = os.path.basename(os.path.normpath(table))
         for pair, ((_, k1, s1, _, n1), (_, k2, s2, _, n2)) in PAIRS.items():
             with tempfile.TemporaryDirectory() as tmp:
@@ -103,6 +113,38 @@ def main():
             inside = sum(x is not None for x in example)
             print(f"| {name} | {pair} | {inside}/{len(events)} | {summary(rel1)} | "
                   f"{summary(rel2)} | {summary(example)} |")
+    sensitivity(args, within)
+
+
+def slopes(events, key):
+    """d ln(o) / d ln(Ca) at every node, along Ca at fixed a/W."""
+    by_size = {}
+    for r in events:
+        by_size.setdefault(float(r["a_over_w"]), []).append(
+            (math.log(float(r["ca"])), math.log(float(r[key]))))
+    out = []
+    for line in by_size.values():
+        line.sort()
+        for i in range(len(line)):
+            j, k = max(i - 1, 0), min(i + 1, len(line) - 1)
+            out.append((line[k][1] - line[j][1]) / (line[k][0] - line[j][0]))
+    return out
+
+
+def sensitivity(tables, within):
+    print()
+    print("| table | observable | median slope d ln o / d ln Ca (range) | "
+          "Gs error for 1 % in o, size known (median) |")
+    print("|---|---|---|---|")
+    for table in tables:
+        events = select(rows(os.path.join(table, "table.csv")), within)
+        name = os.path.basename(os.path.normpath(table))
+        for label, key in (("area", "area_over_w2"), ("deform", "deform"),
+                           ("perimeter", "perimeter_over_w"), ("velocity", "v_cap_over_u")):
+            sl = slopes(events, key)
+            med = statistics.median(sl)
+            print(f"| {name} | {label} | {med:.3g} ({min(sl):.3g} to {max(sl):.3g}) | "
+                  f"{0.01 / abs(statistics.median(abs(x) for x in sl)):.1%} |")
 
 
 if __name__ == "__main__":

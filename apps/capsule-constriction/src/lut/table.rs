@@ -165,7 +165,8 @@ pub fn definitions(measure: Measure) -> serde_json::Value {
         Measure::Throat => {
             "throat: the shape and velocity as the capsule's volume centroid crosses the \
              constriction's centre x_c = 0, after a hold to the steady state upstream and the \
-             release (docs/model.md, Run protocol); a_over_w, t_steady and converged refer to \
+             release (docs/model.md, Run protocol); the projected contour, v_cap_over_u and \
+             area_ratio_ref are at the crossing; a_over_w, t_steady and converged refer to \
              the hold"
         }
     };
@@ -230,16 +231,18 @@ impl Table {
             let st = done.and_then(|s| s.steady.as_ref());
             // The projected contour and the capsule velocity of what is measured.
             let measured = match spec.measure {
-                Measure::Steady => st.and_then(|st| st.projected.map(|pc| (st, pc, st.v_cap))),
+                Measure::Steady => {
+                    st.and_then(|st| st.projected.map(|pc| (st, pc, st.v_cap, st.area_ratio_ref)))
+                }
                 Measure::Throat => st.and_then(|st| {
                     done?
                         .at_sections
                         .iter()
                         .find(|a| a.x == 0.0)
-                        .map(|a| (st, a.projected, a.row.v_cap))
+                        .map(|a| (st, a.projected, a.row.v_cap, a.row.area_ratio_ref))
                 }),
             };
-            let Some((st, pc, v_cap)) = measured else {
+            let Some((st, pc, v_cap, area_ratio_ref)) = measured else {
                 missing.push(p.dir.clone());
                 continue;
             };
@@ -253,7 +256,7 @@ impl Table {
                 length_over_w: pc.length_x * s,
                 height_over_w: pc.height_y * s,
                 v_cap_over_u: v_cap,
-                area_ratio_ref: st.area_ratio_ref,
+                area_ratio_ref,
                 t_steady: st.t_steady,
                 converged: st.converged,
                 dir: p.dir.clone(),
