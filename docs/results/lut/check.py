@@ -13,11 +13,11 @@ error of Gs is Ca_true / Ca_inverted - 1. With `--observables perimeter-velocity
 inverted is the perimeter and the capsule velocity instead (a throat table's: U = Q / W^2).
 Prints a Markdown table and a summary.
 """
+import argparse
 import csv
 import json
 import os
 import subprocess
-import sys
 import tempfile
 
 
@@ -27,17 +27,14 @@ def rows(path):
 
 
 def main():
-    args = sys.argv[1:]
-    obs = "area-deform"
-    if "--observables" in args:
-        i = args.index("--observables")
-        obs = args[i + 1]
-        del args[i:i + 2]
-    if len(args) < 2:
-        print(__doc__)
-        sys.exit(2)
-    check, table = args[0], args[1]
-    binary = args[2] if len(args) > 2 else "capsule-constriction"
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("check", metavar="CHECK_DIR")
+    ap.add_argument("table", metavar="TABLE_DIR")
+    ap.add_argument("binary", nargs="?", default="capsule-constriction")
+    ap.add_argument("--observables", default="area-deform",
+                    choices=["area-deform", "perimeter-velocity"])
+    a = ap.parse_args()
+    check, table, binary, obs = a.check, a.table, a.binary, a.observables
     meta = json.load(open(os.path.join(table, "table.json")))
     d = meta.get("dclab") or {}
     width = d.get("channel_width_um", 20.0)

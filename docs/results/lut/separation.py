@@ -27,12 +27,12 @@ the ends), and the error of Gs that 1 % noise in `o` causes when the size is kno
 compare tables over their common range). Prints one Markdown table (median and range over the
 nodes).
 """
+import argparse
 import csv
 import math
 import os
 import statistics
 import subprocess
-import sys
 import tempfile
 
 WIDTH, FLOW, VISC = 20.0, 0.04, 15.0
@@ -82,20 +82,13 @@ def summary(values):
 
 
 def main():
-    args = sys.argv[1:]
-    binary = "capsule-constriction"
-    if "--binary" in args:
-        i = args.index("--binary")
-        binary = args[i + 1]
-        del args[i:i + 2]
-    within = None
-    if "--within" in args:
-        i = args.index("--within")
-        within = [float(x) for x in args[i + 1:i + 5]]
-        del args[i:i + 5]
-    if not args:
-        print(__doc__)
-        sys.exit(2)
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("tables", nargs="+", metavar="TABLE_DIR")
+    ap.add_argument("--binary", default="capsule-constriction")
+    ap.add_argument("--within", nargs=4, type=float,
+                    metavar=("A_MIN", "A_MAX", "CA_MIN", "CA_MAX"))
+    a = ap.parse_args()
+    binary, within, args = a.binary, a.within, a.tables
     print("| table | pair | nodes inside | 1 % in the first | 1 % in the second | example noise |")
     print("|---|---|---|---|---|---|")
     for table in args:
