@@ -34,6 +34,11 @@ impl RefreshRule {
         }
     }
 
+    /// The rule of a scene's resolution (`global_every`, `global_lag`).
+    pub fn of(r: &crate::scene::ResolutionConfig) -> Self {
+        RefreshRule::new(r.global_every, r.global_lag)
+    }
+
     /// A few words: when the global part is solved (the `presets` listing).
     pub fn summary(&self) -> String {
         match (self.every_stage, self.every) {

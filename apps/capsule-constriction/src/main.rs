@@ -350,9 +350,7 @@ fn real_main() -> anyhow::Result<()> {
             );
             for f in Fidelity::ALL {
                 let r = f.resolution();
-                let lag =
-                    capsule_constriction::lagged::RefreshRule::new(r.global_every, r.global_lag)
-                        .summary();
+                let lag = capsule_constriction::lagged::RefreshRule::of(&r).summary();
                 let step = match r.integrator {
                     capsule_constriction::scene::IntegratorKind::Explicit => "explicit step",
                     capsule_constriction::scene::IntegratorKind::Imex => "IMEX step",

@@ -68,8 +68,7 @@ impl ShearModel {
             let ws = single.workspace();
             FreeSpaceFluid::Direct(Box::new((single, ws)))
         };
-        let r = &scene.resolution;
-        let lag = RefreshRule::new(r.global_every, r.global_lag).model_lag();
+        let lag = RefreshRule::of(&scene.resolution).model_lag();
         Ok(ShearModel::assemble(mech, fluid, gdot).with_global_lag(lag))
     }
 }
@@ -94,7 +93,7 @@ impl ChannelModel {
             .with_wall_skip_distance(r.wall_skip_distance)?;
         Ok(
             ChannelModel::assemble(mech, split, background, channel, flat, u)
-                .with_global_lag(RefreshRule::new(r.global_every, r.global_lag).model_lag()),
+                .with_global_lag(RefreshRule::of(r).model_lag()),
         )
     }
 }

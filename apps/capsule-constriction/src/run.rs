@@ -283,7 +283,7 @@ fn drive(
         dt_max: r.dt_max,
         norm_scale: model.error_scale(),
     };
-    let refresh_rule = crate::lagged::RefreshRule::new(r.global_every, r.global_lag);
+    let refresh_rule = crate::lagged::RefreshRule::of(r);
     let mut stepper = crate::imex::Integrator::for_scene(&scene, cfg, ns)?;
     log.line(&stepper.describe());
     if model.has_global_part() {
@@ -373,13 +373,15 @@ fn drive(
                     }
                     model.to_state(&ubuf, out)
                 };
-            let res = stepper.step(
-                &mut ck.stepper,
-                &mut ck.state,
-                t_limit,
-                &mut rhs,
-                refresh_k1,
-            )?;
+            let res = stepper
+                .step(
+                    &mut ck.stepper,
+                    &mut ck.state,
+                    t_limit,
+                    &mut rhs,
+                    refresh_k1,
+                )
+                .map_err(|e| state_failure(&ck, e, &ckpt_path))?;
             if let Err(StepFailure::StepTooSmall { t, h, cause }) = res {
                 write_series(&ck)?;
                 return Err(DriverError::Unstable {
@@ -480,7 +482,8 @@ fn drive(
                 ));
                 if !req.row {
                     // A section between rows: its record needs the row's diagnostics anyway.
-                    let (row, _) = compute_row(&ck, &mut *model, shape, req.t, y, &mut ubuf)?;
+                    let (row, _) = compute_row(&ck, &mut *model, shape, req.t, y, &mut ubuf)
+                        .map_err(|e| state_failure(&ck, e, &ckpt_path))?;
                     let projected = crate::projection::project_xy_from_grid(shape.n_lat - 1, y)?;
                     ck.at_sections.push(crate::summary::AtSection {
                         x: xs,
@@ -493,7 +496,8 @@ fn drive(
                 continue;
             }
             // ---- output row at req.t
-            let (row, mem) = compute_row(&ck, &mut *model, shape, req.t, y, &mut ubuf)?;
+            let (row, mem) = compute_row(&ck, &mut *model, shape, req.t, y, &mut ubuf)
+                .map_err(|e| state_failure(&ck, e, &ckpt_path))?;
             if !(row.area.is_finite() && row.volume.is_finite() && row.x_c.is_finite()) {
                 return Err(unstable(&ck, "non-finite geometry".into(), &ckpt_path));
             }
@@ -999,6 +1003,35 @@ fn unstable(ck: &Checkpoint, what: String, path: &Path) -> DriverError {
     }
 }
 
+/// A library's refusal of the evolving state (a membrane that folded, left the channel or lost
+/// its volume: a non-finite value, a point outside the walls, a degenerate surface) once the run
+/// has taken steps: the run went unstable, and says so with the checkpoint and advice. Before
+/// the first accepted step the same error is the scene's (nothing has evolved yet) and is
+/// returned as it is.
+fn state_failure(ck: &Checkpoint, e: DriverError, path: &Path) -> DriverError {
+    let library = matches!(
+        e,
+        DriverError::Ggem(_)
+            | DriverError::Channel(_)
+            | DriverError::Membrane(_)
+            | DriverError::Diagnostics(_)
+            | DriverError::Geometry(_)
+    );
+    if !(library && ck.stepper.accepted > 0) {
+        return e;
+    }
+    DriverError::Unstable {
+        t: ck.stepper.t,
+        step: ck.stepper.accepted,
+        what: e.to_string(),
+        checkpoint: path.display().to_string(),
+        advice: "the membrane folded, touched a wall or lost its volume: lower flow.ca or raise \
+                 the fidelity (resolution.sh_degree); or resume from the checkpoint with a \
+                 smaller resolution.rtol or resolution.dt_max"
+            .into(),
+    }
+}
+
 fn make_summary(ck: &Checkpoint, model: &dyn VelocityModel, x0: f64, wall: f64) -> Summary {
     let rows = &ck.rows;
     let scene = &ck.scene;
@@ -1103,10 +1136,7 @@ impl StepHarness {
             state,
             xbuf: vec![0.0; x.len()],
             ubuf: vec![0.0; x.len()],
-            refresh: crate::lagged::RefreshRule::new(
-                scene.resolution.global_every,
-                scene.resolution.global_lag,
-            ),
+            refresh: crate::lagged::RefreshRule::of(&scene.resolution),
             model,
         })
     }

@@ -32,9 +32,7 @@ fn relax(s: &Scene, lagged: bool) -> Box<dyn VelocityModel> {
     m.drift_omega = 1.3;
     m.lagged_drift = lagged;
     // The rule the driver gives its models (rows of an unlagged run extrapolate).
-    let r = &s.resolution;
-    m.lag_linear = capsule_constriction::lagged::RefreshRule::new(r.global_every, r.global_lag)
-        .model_lag()
+    m.lag_linear = capsule_constriction::lagged::RefreshRule::of(&s.resolution).model_lag()
         == capsule_constriction::scene::GlobalLagKind::Linear;
     Box::new(m)
 }
@@ -389,6 +387,72 @@ impl VelocityModel for Exploding {
     fn describe(&self) -> Vec<String> {
         vec!["exploding test model".into()]
     }
+}
+
+/// A model whose evaluation a library refuses from `t_fail` on (as a folded membrane's volume
+/// or a point outside the walls is refused).
+struct Refused {
+    t_fail: f64,
+}
+impl VelocityModel for Refused {
+    fn velocity(
+        &mut self,
+        t: f64,
+        x: &[f64],
+        out: &mut [f64],
+        _r: bool,
+    ) -> Result<(), DriverError> {
+        if t >= self.t_fail {
+            return Err(capsule_diagnostics::DiagnosticsError::NonFinite {
+                what: "enclosed volume",
+                index: 0,
+                value: f64::NAN,
+            }
+            .into());
+        }
+        for (u, p) in out.iter_mut().zip(x) {
+            *u = 0.1 * p;
+        }
+        Ok(())
+    }
+    fn describe(&self) -> Vec<String> {
+        vec!["refused test model".into()]
+    }
+}
+
+#[test]
+fn a_state_a_library_refuses_mid_run_is_an_instability_and_at_the_start_the_error_itself() {
+    let d = tmpdir("refused");
+    let s = scene(
+        "shear",
+        &[
+            "output.dt=0.1",
+            "output.checkpoint_every=1",
+            "resolution.sh_degree=4",
+        ],
+    );
+    let e = run_scene(&s, Box::new(Refused { t_fail: 0.5 }), &opts(&d, None)).unwrap_err();
+    match &e {
+        DriverError::Unstable {
+            t,
+            step,
+            what,
+            checkpoint,
+            ..
+        } => {
+            assert!(*t < 0.5 && *t > 0.3 && *step > 0, "t = {t}, step {step}");
+            assert!(what.contains("enclosed volume"), "{what}");
+            assert!(checkpoint.ends_with("checkpoint.json"));
+            assert!(read_checkpoint(&d).unwrap().stepper.t < 0.5);
+        }
+        other => panic!("{other:?}"),
+    }
+    // Refused at the first evaluation: the scene's error, not an instability.
+    let d0 = tmpdir("refused-at-start");
+    let e = run_scene(&s, Box::new(Refused { t_fail: 0.0 }), &opts(&d0, None)).unwrap_err();
+    assert!(matches!(e, DriverError::Diagnostics(_)), "{e:?}");
+    let _ = std::fs::remove_dir_all(&d);
+    let _ = std::fs::remove_dir_all(&d0);
 }
 
 #[test]

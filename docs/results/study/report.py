@@ -4,6 +4,7 @@
     python3 docs/results/study/report.py passages DIR...    # one row per passage
     python3 docs/results/study/report.py steady DIR...      # straight channel and duct holds
     python3 docs/results/study/report.py lagged BASE DIR... # global_every against every = 1
+    python3 docs/results/study/report.py fidelity REF DIR...  # each run against a reference run
 
 Each DIR is a run directory or a sweep directory (its run directories are found below it). The
 numbers come from each run's summary.json and scene.toml; the CPU time from the line that
@@ -197,6 +198,32 @@ def lagged(base, dirs):
               + f" | {diff} | {h['steps']} | {summary(d)['cost']['global_solves']} | {fmt(cpu, 3)} |")
 
 
+def fidelity(ref, dirs):
+    """Each run's headline observables and their difference from the reference run REF
+    (relative, positions in capsule radii)."""
+    keys = [("V(0)", "V_cap(0)"), ("eps(0)", "eps(0)"), ("P(0)", "P(0)"), ("A1", "A/A_0 peak 1"),
+            ("xA1", "x of A peak 1"), ("A2", "A/A_0 peak 2"), ("xA2", "x of A peak 2"),
+            ("P1", "P peak 1"), ("xP1", "x of P peak 1"), ("ret", "retention"),
+            ("x99", "x_99")]
+    r = headline(ref)
+    runs = run_dirs(dirs)
+    print("| observable | " + os.path.basename(os.path.normpath(ref)) + " | "
+          + " | ".join(os.path.basename(os.path.normpath(d)) for d in runs) + " |")
+    print("|---" * (len(runs) + 2) + "|")
+    hs = [headline(d) for d in runs]
+    for k, label in keys:
+        cells = []
+        for h in hs:
+            if h[k] is None or r[k] is None:
+                cells.append("")
+            elif k.startswith("x"):
+                cells.append(f"{fmt(h[k], 5)} ({h[k] - r[k]:+.2g})")
+            else:
+                cells.append(f"{fmt(h[k], 5)} ({h[k] / r[k] - 1.0:+.2%})")
+        print(f"| {label} | {fmt(r[k], 5)} | " + " | ".join(cells) + " |")
+    print(f"| steps | {r['steps']} | " + " | ".join(str(h["steps"]) for h in hs) + " |")
+
+
 def main():
     if len(sys.argv) < 3:
         print(__doc__)
@@ -208,6 +235,8 @@ def main():
         steady(args)
     elif what == "lagged":
         lagged(args[0], args[1:])
+    elif what == "fidelity":
+        fidelity(args[0], args[1:])
     else:
         print(__doc__)
         sys.exit(2)
