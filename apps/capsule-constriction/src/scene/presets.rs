@@ -102,10 +102,10 @@ impl Fidelity {
                 "fastest; S4 against standard: <= 0.2 % at Ca 0.05 and 0.3 on the headline observables but the throat gap at 0.05 (1 %) and the tensions at 0.3 (0.6 %); at Ca 0.6 throat gap and peak tension 2-3 %, the rest <= 0.5 %; the once-per-step lag adds <= 0.16 %"
             }
             Fidelity::Standard => {
-                "an S4 passage takes 6-8 min on 2 cores (Ca 0.3, 0.6), 2.3-3.7x less than with the explicit step and every stage solved, whose motion and shape it matches to <= 0.02 % (x_99, a fitted extrapolation, 0.4 %); its own error against paper not yet measured"
+                "an S4 passage takes 6-8 min on 2 cores (Ca 0.3, 0.6), 2.3-3.7x less than with the explicit step and every stage solved, whose motion and shape it matches to <= 0.02 % (x_99, a fitted extrapolation, 0.4 %); within 0.03 % of a paper passage at Ca 0.3 (the only one run)"
             }
             Fidelity::Paper => {
-                "the reference study's resolution (p = 24, 25 x 50 points); a passage takes hours (not yet run)"
+                "the reference study's resolution (p = 24, 25 x 50 points); a passage with this preset takes hours (estimated 6-7 h, not run), 37 min with --set resolution.integrator=imex --set resolution.global_lag=linear (S4, Ca 0.3, 2 cores; that lag is measured at standard and draft only)"
             }
         }
     }
