@@ -369,6 +369,18 @@ fn exact_relax(s: &Scene) -> RadialRelaxation {
     m
 }
 
+/// A small shear scene with a row every 0.1 and a checkpoint at every row (the failing models').
+fn checkpointed_shear() -> Scene {
+    scene(
+        "shear",
+        &[
+            "output.dt=0.1",
+            "output.checkpoint_every=1",
+            "resolution.sh_degree=4",
+        ],
+    )
+}
+
 /// A model whose velocity blows up after t = 0.5.
 struct Exploding;
 impl VelocityModel for Exploding {
@@ -423,14 +435,7 @@ impl VelocityModel for Refused {
 #[test]
 fn a_state_a_library_refuses_mid_run_is_an_instability_and_at_the_start_the_error_itself() {
     let d = tmpdir("refused");
-    let s = scene(
-        "shear",
-        &[
-            "output.dt=0.1",
-            "output.checkpoint_every=1",
-            "resolution.sh_degree=4",
-        ],
-    );
+    let s = checkpointed_shear();
     let e = run_scene(&s, Box::new(Refused { t_fail: 0.5 }), &opts(&d, None)).unwrap_err();
     match &e {
         DriverError::Unstable {
@@ -458,14 +463,7 @@ fn a_state_a_library_refuses_mid_run_is_an_instability_and_at_the_start_the_erro
 #[test]
 fn unstable_run_stops_with_advice_and_keeps_the_checkpoint() {
     let d = tmpdir("explode");
-    let s = scene(
-        "shear",
-        &[
-            "output.dt=0.1",
-            "output.checkpoint_every=1",
-            "resolution.sh_degree=4",
-        ],
-    );
+    let s = checkpointed_shear();
     let e = run_scene(&s, Box::new(Exploding), &opts(&d, None)).unwrap_err();
     match &e {
         DriverError::Unstable {
