@@ -934,6 +934,9 @@ fn the_table_files_in_scenes_plan() {
         ("lut-rtdc-20um-random.toml", 4, 3),
         ("lut-rtdc-20um-13.toml", 10, 13),
         ("lut-rtdc-20um-random-full.toml", 4, 3),
+        ("lut-d6-throat.toml", 3, 4),
+        ("lut-d6-throat-check.toml", 2, 3),
+        ("lut-d6-throat-random.toml", 4, 3),
     ] {
         let spec = LutSpec::read(&scenes.join(file)).unwrap_or_else(|e| panic!("{file}: {e}"));
         assert_eq!((spec.a_over_w.len(), spec.ca.len()), (n_aw, n_ca), "{file}");
@@ -968,5 +971,17 @@ fn the_table_files_in_scenes_plan() {
     let rf = LutSpec::read(&scenes.join("lut-rtdc-20um-random-full.toml")).unwrap();
     assert!(rf.a_over_w.iter().all(|&a| inside(a, &full.a_over_w)));
     assert!(rf.ca.iter().all(|&c| inside(c, &full.ca)));
+    // The throat checks: cell centres and random points of the throat table.
+    let throat = LutSpec::read(&scenes.join("lut-d6-throat.toml")).unwrap();
+    let tc = LutSpec::read(&scenes.join("lut-d6-throat-check.toml")).unwrap();
+    for (i, a) in tc.a_over_w.iter().enumerate() {
+        assert!((a - 0.5 * (throat.a_over_w[i] + throat.a_over_w[i + 1])).abs() < 1e-12);
+    }
+    for (i, c) in tc.ca.iter().enumerate() {
+        assert!((c - (throat.ca[i] * throat.ca[i + 1]).sqrt()).abs() < 1e-12 * c);
+    }
+    let tr = LutSpec::read(&scenes.join("lut-d6-throat-random.toml")).unwrap();
+    assert!(tr.a_over_w.iter().all(|&a| inside(a, &throat.a_over_w)));
+    assert!(tr.ca.iter().all(|&c| inside(c, &throat.ca)));
     let _ = std::fs::remove_dir_all(&d);
 }
