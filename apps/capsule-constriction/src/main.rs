@@ -7,6 +7,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use capsule_constriction::DriverError;
+use capsule_constriction::lut::invert::Observables;
 use capsule_constriction::model::{AffineFlow, VelocityModel};
 use capsule_constriction::physics::build_model;
 use capsule_constriction::run::{RunOptions, read_checkpoint, resume_run, run_scene};
@@ -64,7 +65,11 @@ struct InvertArgs {
     events: PathBuf,
     /// The pair of observables the events hold: `area-deform` (RT-DC's) or
     /// `perimeter-velocity` (the throat pair of a constriction table).
-    #[arg(long, default_value = "area-deform", value_parser = ["area-deform", "perimeter-velocity"])]
+    #[arg(
+        long,
+        default_value = "area-deform",
+        value_parser = clap::builder::PossibleValuesParser::new(Observables::ALL.map(Observables::name))
+    )]
     observables: String,
     /// Table directory (with table.csv and table.json).
     #[arg(long)]
@@ -635,13 +640,11 @@ fn invert_command(a: InvertArgs) -> anyhow::Result<()> {
         svg,
     } = a;
     use capsule_constriction::lut::{invert, table::Table, units::Physical};
-    use invert::Observables;
     let physical = Physical::new(width, flow_rate, viscosity)?;
-    let obs = if observables == "perimeter-velocity" {
-        Observables::PerimeterVelocity
-    } else {
-        Observables::AreaDeform
-    };
+    let obs = Observables::ALL
+        .into_iter()
+        .find(|o| o.name() == observables)
+        .expect("clap admits only the pairs' names");
     let pairs = [
         (
             Observables::AreaDeform,

@@ -480,25 +480,14 @@ fn drive(
                     "cross-sections at x_c = {xs} (t = {:.4}): {files}",
                     req.t
                 ));
-                if !req.row {
-                    // A section between rows: its record needs the row's diagnostics anyway.
-                    let (row, _) = compute_row(&ck, &mut *model, shape, req.t, y, &mut ubuf)
-                        .map_err(|e| state_failure(&ck, e, &ckpt_path))?;
-                    let projected = crate::projection::project_xy_from_grid(shape.n_lat - 1, y)?;
-                    ck.at_sections.push(crate::summary::AtSection {
-                        x: xs,
-                        row,
-                        projected,
-                    });
-                }
             }
-            if !req.row {
+            if !req.row && req.section.is_none() {
                 continue;
             }
-            // ---- output row at req.t
+            // ---- the row's diagnostics at req.t (also a section's record between rows)
             let (row, mem) = compute_row(&ck, &mut *model, shape, req.t, y, &mut ubuf)
                 .map_err(|e| state_failure(&ck, e, &ckpt_path))?;
-            if !(row.area.is_finite() && row.volume.is_finite() && row.x_c.is_finite()) {
+            if req.row && !(row.area.is_finite() && row.volume.is_finite() && row.x_c.is_finite()) {
                 return Err(unstable(&ck, "non-finite geometry".into(), &ckpt_path));
             }
             if let Some(xs) = req.section {
@@ -509,6 +498,10 @@ fn drive(
                     projected,
                 });
             }
+            if !req.row {
+                continue;
+            }
+            // ---- output row at req.t
             ck.rows.push(row.clone());
             ck.next_row += 1;
             rows_this_session += 1;

@@ -535,6 +535,9 @@ pub enum Observables {
 }
 
 impl Observables {
+    /// Every pair, in the order `invert --observables` lists them.
+    pub const ALL: [Observables; 2] = [Observables::AreaDeform, Observables::PerimeterVelocity];
+
     /// The name of `--observables`.
     pub fn name(self) -> &'static str {
         match self {
