@@ -576,6 +576,8 @@ fn perimeter_velocity_events_invert_through_their_units() {
     let (s0, c0) = (0.27, 0.17);
     let r = inv(ev(s0, c0));
     assert_eq!(r.flag, Flag::Inside);
+    // The table is cubic, so the interpolant is exact: only Newton's residual (1e-13, scaled)
+    // times the Jacobian's condition (~1e2) and round-off remain, far below 1e-10.
     assert!((r.a_over_w - s0).abs() < 1e-10, "{}", r.a_over_w);
     assert!((r.ca / c0 - 1.0).abs() < 1e-10, "{}", r.ca);
     assert!((r.gs_n_m / gs_si(c0) - 1.0).abs() < 1e-10);
@@ -587,6 +589,9 @@ fn perimeter_velocity_events_invert_through_their_units() {
         b.values[i] -= h;
         (inv(a).ca.ln() - inv(b).ca.ln()) / (2.0 * h)
     };
+    // The steps are ~3e-6 of P (36 um) and ~7e-6 of V (0.15 m/s): the central differences'
+    // h^2 error is ~1e-11 relative, Newton's ~1e-13 residual in ln Ca over 2h adds ~1e-9 of
+    // the derivatives (order 1 per um, ~250 per m/s); 1e-5 is margin.
     let want = (dl(0, 1e-4) * sigma_p).hypot(dl(1, 1e-6) * sigma_v);
     assert!(
         (r.gs_rel_noise / want - 1.0).abs() < 1e-5,
@@ -971,7 +976,8 @@ fn the_table_files_in_scenes_plan() {
     let rf = LutSpec::read(&scenes.join("lut-rtdc-20um-random-full.toml")).unwrap();
     assert!(rf.a_over_w.iter().all(|&a| inside(a, &full.a_over_w)));
     assert!(rf.ca.iter().all(|&c| inside(c, &full.ca)));
-    // The throat checks: cell centres and random points of the throat table.
+    // The throat checks: cell centres and random points of the throat table (the files write
+    // 15 significant digits: 1e-12 is round-off margin).
     let throat = LutSpec::read(&scenes.join("lut-d6-throat.toml")).unwrap();
     let tc = LutSpec::read(&scenes.join("lut-d6-throat-check.toml")).unwrap();
     for (i, a) in tc.a_over_w.iter().enumerate() {

@@ -445,6 +445,8 @@ fn a_state_a_library_refuses_mid_run_is_an_instability_and_at_the_start_the_erro
             checkpoint,
             ..
         } => {
+            // Rows every 0.1 end the steps there, so the last accepted step is at or after
+            // 0.4 (0.3: one row's margin) and before the refusal at 0.5.
             assert!(*t < 0.5 && *t > 0.3 && *step > 0, "t = {t}, step {step}");
             assert!(what.contains("enclosed volume"), "{what}");
             assert!(checkpoint.ends_with("checkpoint.json"));
