@@ -115,6 +115,49 @@ fn real_physics_resume_is_bit_exact() {
     let _ = std::fs::remove_dir_all(&d2);
 }
 
+/// In a constriction the global part is a Krylov solve warm-started from the last solves,
+/// which the checkpoint does not hold (three solutions of the global grid): the resumed run's
+/// first solve starts from zero and converges to the same tolerance, so the rows agree to the
+/// solve's tolerance instead of bit for bit (docs/outputs.md, `checkpoint.json`).
+#[test]
+fn a_resumed_constriction_run_agrees_to_the_solve_tolerance() {
+    let sets = [
+        "resolution.sh_degree=6",
+        "resolution.global_nx=32",
+        "resolution.global_ny=13",
+        "resolution.global_nz=16",
+        "protocol.hold_max_time=1",
+        "protocol.x_end=-7",
+        "output.dt=0.25",
+        "output.vtk_every=0",
+        "output.plots=false",
+        "output.checkpoint_every=2",
+    ];
+    let s = scene("S4", &sets);
+    let (d1, d2) = (tmpdir("s4-full"), tmpdir("s4-split"));
+    run_scene(&s, build_model(&s).unwrap(), &opts(&d1, None)).unwrap();
+    run_scene(&s, build_model(&s).unwrap(), &opts(&d2, Some(4))).unwrap();
+    let ck = read_checkpoint(&d2).unwrap();
+    resume_run(ck, build_model(&s).unwrap(), &opts(&d2, None)).unwrap();
+    let (a, b) = (
+        read_checkpoint(&d1).unwrap().state,
+        read_checkpoint(&d2).unwrap().state,
+    );
+    assert_eq!(a.len(), b.len());
+    let diff = a
+        .iter()
+        .zip(&b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max);
+    eprintln!("largest coefficient difference after the resume: {diff:e}");
+    // The global solves' tolerance is 0.1 rtol (draft: 1e-5 of the velocity); a run of a few
+    // time units moves a coefficient by at most that relative error of a velocity ~1.5 over
+    // t ~ 3: 5e-5. The bound is that, twice.
+    assert!(diff < 1e-4, "{diff:e}");
+    let _ = std::fs::remove_dir_all(&d1);
+    let _ = std::fs::remove_dir_all(&d2);
+}
+
 #[test]
 fn spectral_diagnostics_of_an_ellipsoid_match_closed_forms() {
     // The driver's wiring of membrane-sh (surface) and capsule-diagnostics (measures) on an

@@ -3,7 +3,9 @@
 //! Everything that determines the future of a run lives in [`Checkpoint`] (scene, integrator
 //! state with its first-same-as-last derivative, positions, the model's lagged state, the rows
 //! written so far, the protocol bookkeeping), written with exact float round trip (`serde_json`
-//! `float_roundtrip`), so `resume` continues bit for bit.
+//! `float_roundtrip`), so `resume` continues bit for bit, except for a model whose solves are
+//! warm-started from state the checkpoint does not hold (the Krylov solve of a constriction:
+//! then to that solve's tolerance; docs/outputs.md).
 
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::{Deserialize, Serialize};

@@ -942,6 +942,7 @@ fn the_table_files_in_scenes_plan() {
         ("lut-d6-throat.toml", 3, 4),
         ("lut-d6-throat-check.toml", 2, 3),
         ("lut-d6-throat-random.toml", 4, 3),
+        ("lut-d6-throat-fine.toml", 4, 8),
     ] {
         let spec = LutSpec::read(&scenes.join(file)).unwrap_or_else(|e| panic!("{file}: {e}"));
         assert_eq!((spec.a_over_w.len(), spec.ca.len()), (n_aw, n_ca), "{file}");
@@ -988,6 +989,15 @@ fn the_table_files_in_scenes_plan() {
     }
     let tr = LutSpec::read(&scenes.join("lut-d6-throat-random.toml")).unwrap();
     assert!(tr.a_over_w.iter().all(|&a| inside(a, &throat.a_over_w)));
+    // The fine throat table spans the same range, and both throat checks miss its nodes.
+    let fine = LutSpec::read(&scenes.join("lut-d6-throat-fine.toml")).unwrap();
+    let ends = |v: &[f64]| (v[0], v[v.len() - 1]);
+    assert_eq!(ends(&fine.a_over_w), ends(&throat.a_over_w));
+    assert_eq!(ends(&fine.ca), ends(&throat.ca));
+    for check in [&tc, &tr] {
+        assert!(check.a_over_w.iter().all(|&a| inside(a, &fine.a_over_w)));
+        assert!(check.ca.iter().all(|&c| inside(c, &fine.ca)));
+    }
     assert!(tr.ca.iter().all(|&c| inside(c, &throat.ca)));
     let _ = std::fs::remove_dir_all(&d);
 }

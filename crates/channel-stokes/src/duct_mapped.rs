@@ -24,7 +24,7 @@ use crate::cheb;
 use crate::duct::{DuctEngine, DuctScratch};
 use crate::field::ChannelField;
 use crate::grid::Grid;
-use crate::krylov::{Fgmres, Preconditioned};
+use crate::krylov::{Fgmres, Preconditioned, PreviousSolves};
 use crate::params::{ChannelSolverParams, SolveInfo};
 use realfft::num_complex::Complex64;
 
@@ -69,7 +69,8 @@ pub(crate) struct DuctMapped {
     krylov: Fgmres,
     gline: Vec<C>,
     ms: DuctScratch,
-    has_previous: bool,
+    /// The last solves, for the next initial guess (empty: a cold start).
+    previous: PreviousSolves,
 }
 
 impl DuctMapped {
@@ -135,7 +136,7 @@ impl DuctMapped {
             krylov: Fgmres::default(),
             gline: vec![C::default(); npl],
             ms: eng.modes.scratch(),
-            has_previous: false,
+            previous: PreviousSolves::default(),
         })
     }
 
@@ -471,9 +472,8 @@ impl DuctMapped {
         b[len - 1] = C::new(q, 0.0);
         self.project(&mut b);
         let mut x = std::mem::take(&mut self.x);
-        if !self.has_previous {
-            x.fill(C::default());
-        }
+        let mut previous = std::mem::take(&mut self.previous);
+        previous.guess(|u, v| self.dot(u, v), &b, &mut x);
         let mut r = std::mem::take(&mut self.r);
         let mut kr = std::mem::take(&mut self.krylov);
         let (iters, rel) = kr.solve(
@@ -510,11 +510,17 @@ impl DuctMapped {
         self.tmp = t;
         let gx = x[len - 1].re;
         field.gradient = [gx, 0.0];
+        let converged = rel <= params.tol.max(params.accept_residual);
+        if params.warm_start && converged {
+            previous.record(params.warm_history, &b, &x);
+        } else if !params.warm_start {
+            previous.clear();
+        }
+        self.previous = previous;
         self.x = x;
         self.b = b;
         self.r = r;
-        self.has_previous = params.warm_start;
-        if rel > params.tol.max(params.accept_residual) {
+        if !converged {
             return Err(ChannelError::NotConverged {
                 iterations: iters,
                 residual: rel,

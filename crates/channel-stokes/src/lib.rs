@@ -36,7 +36,9 @@
 //!   The mean pressure's `T_{N-1}` mode, invisible to every collocation row, carries the left
 //!   null vector of the operator as a slack column, so wall data whose discrete net injection
 //!   is not zero stays solvable: the solution then satisfies every row but a multiple of that
-//!   vector (a uniform divergence of the size of the injection).
+//!   vector (a uniform divergence of the size of the injection). Each solve starts from the
+//!   combination of the last `warm_history` converged solutions whose right-hand sides best
+//!   match the new one (least squares in the solver's inner product, the residual norm's).
 //! - Wall points ([`GlobalSolver::wall_points`]): the grid nodes on the bottom wall, `(ix, iz)`
 //!   row-major, then those on the top wall.
 //! - Velocity at arbitrary points: [`Interpolation::Spectral`] (exact sum, the reference),
@@ -76,7 +78,8 @@
 //! - Deformed duct walls (D6; side walls stay flat): the mapped operator in `(x, eta, z)` (module
 //!   `duct_mapped`, the metric of the channel's in `y` only, `z` Chebyshev with constant
 //!   coefficients), solved by flexible GMRES right-preconditioned with the flat duct at the mean
-//!   gap; `tol`, `max_iter`, `accept_residual` and `warm_start` act as for the channel.
+//!   gap; `tol`, `max_iter`, `accept_residual`, `warm_start` and `warm_history` act as for the
+//!   channel.
 //!
 //! [`GlobalSolver::wall_points`]: ggem_stokes::GlobalSolver::wall_points
 
@@ -103,7 +106,9 @@ mod spread;
 pub use error::ChannelError;
 pub use field::{ChannelField, Interpolation};
 pub use grid::Grid;
-pub use params::{ChannelSolverParams, MappedPreconditioner, PRECONDITIONER_MEMORY, SolveInfo};
+pub use params::{
+    ChannelSolverParams, MappedPreconditioner, PRECONDITIONER_MEMORY, SolveInfo, WARM_HISTORY,
+};
 pub use solver::ChannelSolver;
 pub use spread::cutoff_s;
 

@@ -24,7 +24,7 @@ use crate::cheb;
 use crate::engine::FlatEngine;
 use crate::field::ChannelField;
 use crate::grid::Grid;
-use crate::krylov::{Fgmres, Preconditioned};
+use crate::krylov::{Fgmres, Preconditioned, PreviousSolves};
 use crate::mapped_fd::MappedFd;
 use crate::params::{ChannelSolverParams, MappedPreconditioner, SolveInfo};
 use rayon::prelude::*;
@@ -97,7 +97,8 @@ pub(crate) struct Mapped {
     b: Vec<C>,
     r: Vec<C>,
     krylov: Fgmres,
-    has_previous: bool,
+    /// The last solves, for the next initial guess (empty: a cold start).
+    previous: PreviousSolves,
     /// Left null vector of the operator without slack (unit norm), once computed; `Some(empty)`
     /// when the operator turned out regular.
     psi: Option<Vec<C>>,
@@ -168,7 +169,7 @@ impl Mapped {
             b: vec![C::default(); len],
             r: vec![C::default(); len],
             krylov: Fgmres::default(),
-            has_previous: false,
+            previous: PreviousSolves::default(),
             psi: None,
             last_applications: 0,
             fd: None,
@@ -551,7 +552,7 @@ impl Mapped {
             // `psi` and the warm start belong to the preconditioner they were computed with.
             self.kind = wanted;
             self.psi = None;
-            self.has_previous = false;
+            self.previous.clear();
         }
         if self.psi.is_none() {
             // `psi` belongs to the operator; the flat preconditioner finds it (the blocks of
@@ -572,10 +573,10 @@ impl Mapped {
         b[4 * ns] = C::new(flux, 0.0);
         self.project(ny, &mut b);
         let mut x = std::mem::take(&mut self.x);
-        if !self.has_previous {
-            // Cold start from zero: the first Krylov vector is then the flat solve of b.
-            x.fill(C::default());
-        }
+        // Warm start from the last solves; cold (from zero: the first Krylov vector is then the
+        // preconditioned b) when none is stored.
+        let mut previous = std::mem::take(&mut self.previous);
+        previous.guess(|u, v| self.dot(ny, u, v), &b, &mut x);
         let mut r = std::mem::take(&mut self.r);
         let (iters, rel) = self.krylov_solve(
             grid,
@@ -599,11 +600,17 @@ impl Mapped {
         }
         let grad = [x[4 * ns].re, x[4 * ns].im];
         field.gradient = grad;
+        let converged = rel <= params.tol.max(params.accept_residual);
+        if params.warm_start && converged {
+            previous.record(params.warm_history, &b, &x);
+        } else if !params.warm_start {
+            previous.clear();
+        }
+        self.previous = previous;
         self.x = x;
         self.b = b;
         self.r = r;
-        self.has_previous = params.warm_start;
-        if rel > params.tol.max(params.accept_residual) {
+        if !converged {
             return Err(ChannelError::NotConverged {
                 iterations: iters,
                 residual: rel,

@@ -26,8 +26,12 @@ pub struct ChannelSolverParams {
     pub spread_tol: f64,
     /// Off-grid velocity evaluation used by [`ggem_stokes::GlobalSolver::velocity_into`].
     pub interpolation: Interpolation,
-    /// Start each deformed-channel solve from the previous solution.
+    /// Start each deformed-channel solve from the previous solves (`false`: from zero).
     pub warm_start: bool,
+    /// How many previous converged solves the warm start combines: the guess is the
+    /// combination of their solutions whose right-hand sides best match the new one (least
+    /// squares; 1 = the previous solution, scaled to the new data). Default 3 (docs/method.md).
+    pub warm_history: usize,
     /// Run the per-mode solves on the rayon pool (same numbers as the sequential path).
     pub parallel: bool,
     /// Right preconditioner of the deformed `z`-periodic channel's Krylov solve.
@@ -51,6 +55,9 @@ pub enum MappedPreconditioner {
     FlatMeanGap,
 }
 
+/// Default of [`ChannelSolverParams::warm_history`].
+pub const WARM_HISTORY: usize = 3;
+
 /// Default of [`ChannelSolverParams::preconditioner_memory`].
 pub const PRECONDITIONER_MEMORY: f64 = 4e9;
 
@@ -66,6 +73,7 @@ impl Default for ChannelSolverParams {
             spread_tol: 1e-12,
             interpolation: Interpolation::Spectral,
             warm_start: true,
+            warm_history: WARM_HISTORY,
             parallel: false,
             preconditioner: MappedPreconditioner::default(),
             preconditioner_memory: PRECONDITIONER_MEMORY,

@@ -598,3 +598,49 @@ fn finite_difference_preconditioner_iteration_counts_stay_low() {
 /// Bounds of `finite_difference_preconditioner_iteration_counts_stay_low` (measured 15 / 12).
 const COLD_BOUND: usize = 20;
 const WARM_BOUND: usize = 16;
+
+/// Iterations of a sequence of solves whose force is a Gaussian blob moving along the S4
+/// constriction by `0.05` per solve (a capsule's time steps), with `warm_history` previous
+/// solves combined into each initial guess; every solve to `1e-8`.
+fn moving_blob_iterations(history: usize, solves: usize) -> Vec<usize> {
+    let ch = constricted(12.0, 6.0, 4.0, 0.0, 2);
+    let p = ChannelSolverParams {
+        nx: 32,
+        ny: 17,
+        nz: 8,
+        tol: 1e-8,
+        max_iter: 200,
+        warm_history: history,
+        ..Default::default()
+    };
+    let mut s = ChannelSolver::new(ch, p).unwrap();
+    let mut its = Vec::new();
+    for k in 0..solves {
+        let c = [-1.5 + 0.05 * k as f64, 0.3, 0.2];
+        s.set_force_with(|x| {
+            let r2 = (x[0] - c[0]).powi(2) + (x[1] - c[1]).powi(2) + (x[2] - c[2]).powi(2);
+            let g = (-r2 / 0.5).exp();
+            [g, 0.3 * g, 0.0]
+        });
+        let info = s.solve(1.0).unwrap();
+        assert!(info.residual <= 1e-8, "{info:?}");
+        its.push(info.iterations);
+    }
+    its
+}
+
+/// The warm start from several previous solves (the projection onto their right-hand sides)
+/// needs fewer iterations than the previous solution alone when the data move smoothly: its
+/// initial residual is the data's second or third difference instead of the first.
+#[test]
+fn a_guess_from_three_solves_beats_the_previous_solution() {
+    let (one, three) = (moving_blob_iterations(1, 8), moving_blob_iterations(3, 8));
+    eprintln!("history 1: {one:?}\nhistory 3: {three:?}");
+    // The first solve is cold in both, the second has one previous solve in both.
+    assert_eq!(one[..2], three[..2]);
+    let (s1, s3) = (
+        one[3..].iter().sum::<usize>(),
+        three[3..].iter().sum::<usize>(),
+    );
+    assert!(s3 * 10 <= s1 * 8, "{s3} vs {s1}: less than 20 % saved");
+}
