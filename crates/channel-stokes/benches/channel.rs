@@ -138,7 +138,14 @@ fn bench_duct(c: &mut Criterion) {
             g.bench_function(format!("duct_d6_cold_t{threads}/{tag}"), |b| {
                 b.iter(|| pool.install(|| s.solve(16.0).unwrap()))
             });
-            let mut s = pool.install(|| ChannelSolver::new(d6.clone(), p.clone()).unwrap());
+            // The warm rows alternate between two data sets, which the default guess from three
+            // solves would reproduce exactly (no iteration): one stored solve keeps them the warm start
+            // from a single previous solution (the change of one time step).
+            let one = ChannelSolverParams {
+                warm_history: 1,
+                ..p.clone()
+            };
+            let mut s = pool.install(|| ChannelSolver::new(d6.clone(), one).unwrap());
             forcing(&mut s, 1.0);
             pool.install(|| s.solve(16.0).unwrap());
             let mut k = 0u32;
@@ -224,7 +231,14 @@ fn bench(c: &mut Criterion) {
             g.bench_function(format!("constricted_cold_t{threads}/{tag}"), |b| {
                 b.iter(|| pool.install(|| s.solve(56.0).unwrap()))
             });
-            let mut s = ChannelSolver::new(channel(true), p.clone()).unwrap();
+            // The warm rows alternate between two data sets, which the default guess from three
+            // solves would reproduce exactly (no iteration): one stored solve keeps them the warm start
+            // from a single previous solution (the change of one time step).
+            let one = ChannelSolverParams {
+                warm_history: 1,
+                ..p.clone()
+            };
+            let mut s = ChannelSolver::new(channel(true), one).unwrap();
             forcing(&mut s, 1.0);
             pool.install(|| s.solve(56.0).unwrap());
             // Warm start: the data change by 1e-3 relative between solves (one time step).
@@ -311,7 +325,14 @@ fn bench_presets(c: &mut Criterion) {
                 g.bench_function(format!("mapped_cold_{tag}/{name}_{nx}"), |b| {
                     b.iter(|| s.solve(0.0).unwrap())
                 });
-                let mut s = ChannelSolver::new(ch.clone(), p.clone()).unwrap();
+                // The warm rows alternate between two data sets, which the default guess from three
+                // solves would reproduce exactly (no iteration): one stored solve keeps them the warm start
+                // from a single previous solution (the change of one time step).
+                let one = ChannelSolverParams {
+                    warm_history: 1,
+                    ..p.clone()
+                };
+                let mut s = ChannelSolver::new(ch.clone(), one).unwrap();
                 s.set_force_with(|_| [0.0; 3]);
                 s.set_wall_velocity_with(bump(-1.5));
                 s.solve(0.0).unwrap();
