@@ -85,7 +85,8 @@ impl Fidelity {
             // stability limit even at Ca = 0.6 (S4 passages: 381 steps against 620 at
             // Ca = 0.3, the observables within 0.02 % but x_99; docs/performance.md, "Stiff
             // step"). Draft stays explicit (at Ca >= 0.3 its steps are set by accuracy; IMEX at
-            // Ca = 0.05 needs rtol = 1e-5 to match it); paper is not measured.
+            // Ca = 0.05 needs rtol = 1e-5 to match it); paper stays explicit (its IMEX passages
+            // are compared with standard and draft only, docs/results/study).
             integrator: if self == Fidelity::Standard {
                 super::IntegratorKind::Imex
             } else {
@@ -99,13 +100,13 @@ impl Fidelity {
         match self {
             // Measured on S4 passages (docs/results/study, "The trade study").
             Fidelity::Draft => {
-                "fastest; S4 against standard: <= 0.2 % at Ca 0.05 and 0.3 on the headline observables but the throat gap at 0.05 (1 %) and the tensions at 0.3 (0.6 %); at Ca 0.6 throat gap and peak tension 2-3 %, the rest <= 0.5 %; the once-per-step lag adds <= 0.16 %"
+                "fastest; S4 against paper passages: within 0.17 % at Ca 0.3 and 0.03 % at Ca 0.05 on the headline observables but the throat gap (0.7 % at 0.05); at Ca 0.6 the throat gap 3.2 %, perimeter 0.4 %, peak positions <= 0.09 a, x_99 0.8 a, the rest <= 0.12 %; the once-per-step lag adds <= 0.16 %"
             }
             Fidelity::Standard => {
-                "an S4 passage takes 6-8 min on 2 cores (Ca 0.3, 0.6), 2.3-3.7x less than with the explicit step and every stage solved, whose motion and shape it matches to <= 0.02 % (x_99, a fitted extrapolation, 0.4 %); within 0.03 % of a paper passage at Ca 0.3 (the only one run)"
+                "an S4 passage takes 6-8 min on 2 cores (Ca 0.3, 0.6), 2.3-3.7x less than with the explicit step and every stage solved, whose motion and shape it matches to <= 0.02 % (x_99, a fitted extrapolation, 0.4 %); within 0.09 % of paper passages at Ca 0.05, 0.3 and 0.6 on every headline observable (the throat gap; the rest <= 0.03 %)"
             }
             Fidelity::Paper => {
-                "the reference study's resolution (p = 24, 25 x 50 points); a passage with this preset takes hours (estimated 6-7 h, not run), 37 min with --set resolution.integrator=imex --set resolution.global_lag=linear (S4, Ca 0.3, 2 cores; that lag is measured at standard and draft only)"
+                "the reference study's resolution (p = 24, 25 x 50 points); a passage with this preset takes hours (estimated 6-7 h, not run), 37-43 min with --set resolution.integrator=imex --set resolution.global_lag=linear (S4, Ca 0.3 and 0.05, 2 cores; Ca 0.6 about 46 min from its CPU time; that lag is measured at standard and draft only)"
             }
         }
     }
