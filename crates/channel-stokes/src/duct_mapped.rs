@@ -511,11 +511,7 @@ impl DuctMapped {
         let gx = x[len - 1].re;
         field.gradient = [gx, 0.0];
         let converged = rel <= params.tol.max(params.accept_residual);
-        if params.warm_start && converged {
-            previous.record(params.warm_history, &b, &x);
-        } else if !params.warm_start {
-            previous.clear();
-        }
+        previous.after_solve(params.warm_start, converged, params.warm_history, &b, &x);
         self.previous = previous;
         self.x = x;
         self.b = b;

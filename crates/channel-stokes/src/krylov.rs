@@ -228,6 +228,23 @@ impl PreviousSolves {
         used
     }
 
+    /// After a solve: stores it (keeping the newest `depth`) when warm starts are on and it
+    /// converged; forgets every stored solve when warm starts are off.
+    pub fn after_solve(
+        &mut self,
+        warm_start: bool,
+        converged: bool,
+        depth: usize,
+        b: &[C],
+        x: &[C],
+    ) {
+        if !warm_start {
+            self.clear();
+        } else if converged {
+            self.record(depth, b, x);
+        }
+    }
+
     /// Stores a converged solve, keeping the newest `depth`.
     pub fn record(&mut self, depth: usize, b: &[C], x: &[C]) {
         if depth == 0 {

@@ -601,11 +601,7 @@ impl Mapped {
         let grad = [x[4 * ns].re, x[4 * ns].im];
         field.gradient = grad;
         let converged = rel <= params.tol.max(params.accept_residual);
-        if params.warm_start && converged {
-            previous.record(params.warm_history, &b, &x);
-        } else if !params.warm_start {
-            previous.clear();
-        }
+        previous.after_solve(params.warm_start, converged, params.warm_history, &b, &x);
         self.previous = previous;
         self.x = x;
         self.b = b;
