@@ -115,12 +115,13 @@ fn real_physics_resume_is_bit_exact() {
     let _ = std::fs::remove_dir_all(&d2);
 }
 
-/// In a constriction the global part is a Krylov solve warm-started from the last solves,
-/// which the checkpoint does not hold (three solutions of the global grid): the resumed run's
-/// first solve starts from zero and converges to the same tolerance, so the rows agree to the
-/// solve's tolerance instead of bit for bit (docs/outputs.md, `checkpoint.json`).
+/// In a constriction the global part is a Krylov solve warm-started from the last solves
+/// (three solutions of the global grid): the checkpoint keeps them in a binary file beside it,
+/// so the resumed run repeats the uninterrupted one bit for bit. Without that file the first
+/// solve after the resume starts from zero and converges to the same tolerance: the run then
+/// agrees to the solve's tolerance, and its log says so (docs/outputs.md, `checkpoint.json`).
 #[test]
-fn a_resumed_constriction_run_agrees_to_the_solve_tolerance() {
+fn a_resumed_constriction_run_is_bit_exact_and_without_its_solver_file_agrees_to_the_tolerance() {
     let sets = [
         "resolution.sh_degree=6",
         "resolution.global_nx=32",
@@ -134,28 +135,53 @@ fn a_resumed_constriction_run_agrees_to_the_solve_tolerance() {
         "output.checkpoint_every=2",
     ];
     let s = scene("S4", &sets);
-    let (d1, d2) = (tmpdir("s4-full"), tmpdir("s4-split"));
+    let (d1, d2, d3) = (tmpdir("s4-full"), tmpdir("s4-split"), tmpdir("s4-cold"));
     run_scene(&s, build_model(&s).unwrap(), &opts(&d1, None)).unwrap();
     run_scene(&s, build_model(&s).unwrap(), &opts(&d2, Some(4))).unwrap();
     let ck = read_checkpoint(&d2).unwrap();
-    resume_run(ck, build_model(&s).unwrap(), &opts(&d2, None)).unwrap();
-    let (a, b) = (
-        read_checkpoint(&d1).unwrap().state,
-        read_checkpoint(&d2).unwrap().state,
+    let file = ck
+        .solver_state
+        .clone()
+        .expect("a constriction keeps solver state");
+    std::fs::create_dir_all(&d3).unwrap();
+    for f in ["checkpoint.json", "scene.toml", "timeseries.csv"] {
+        std::fs::copy(d2.join(f), d3.join(f)).unwrap();
+    }
+    resume_run(ck.clone(), build_model(&s).unwrap(), &opts(&d2, None)).unwrap();
+    resume_run(ck, build_model(&s).unwrap(), &opts(&d3, None)).unwrap();
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    let (a, b, c) = (
+        read_checkpoint(&d1).unwrap(),
+        read_checkpoint(&d2).unwrap(),
+        read_checkpoint(&d3).unwrap(),
     );
-    assert_eq!(a.len(), b.len());
+    assert!(bits(&a.state) == bits(&b.state), "resumed state differs");
+    assert_eq!(
+        std::fs::read_to_string(d1.join("timeseries.csv")).unwrap(),
+        std::fs::read_to_string(d2.join("timeseries.csv")).unwrap()
+    );
+    // A finished run keeps no solver state.
+    for d in [&d1, &d2] {
+        assert!(read_checkpoint(d).unwrap().solver_state.is_none());
+        assert!(!d.join(&file.file).exists());
+    }
+    let log = std::fs::read_to_string(d3.join("run.log")).unwrap();
+    assert!(log.contains("starts cold"), "{log}");
+    assert_eq!(a.state.len(), c.state.len());
     let diff = a
+        .state
         .iter()
-        .zip(&b)
+        .zip(&c.state)
         .map(|(x, y)| (x - y).abs())
         .fold(0.0, f64::max);
-    eprintln!("largest coefficient difference after the resume: {diff:e}");
+    eprintln!("largest coefficient difference after a cold resume: {diff:e}");
     // The global solves' tolerance is 0.1 rtol (draft: 1e-5 of the velocity); a run of a few
     // time units moves a coefficient by at most that relative error of a velocity ~1.5 over
     // t ~ 3: 5e-5. The bound is that, twice.
-    assert!(diff < 1e-4, "{diff:e}");
-    let _ = std::fs::remove_dir_all(&d1);
-    let _ = std::fs::remove_dir_all(&d2);
+    assert!(diff > 0.0 && diff < 1e-4, "{diff:e}");
+    for d in [&d1, &d2, &d3] {
+        let _ = std::fs::remove_dir_all(d);
+    }
 }
 
 #[test]

@@ -195,6 +195,13 @@ impl VelocityModel for ChannelModel {
         }
         self.lag.restore(&mut self.split, &s[s.len().min(2)..])
     }
+    fn save_solver_state(&self) -> Option<Vec<u8>> {
+        self.split.global().warm_start().map(|w| w.to_bytes())
+    }
+    fn load_solver_state(&mut self, bytes: &[u8]) -> Result<(), DriverError> {
+        let warm = channel_stokes::WarmStart::from_bytes(bytes)?;
+        Ok(self.split.global_mut().set_warm_start(&warm)?)
+    }
     fn mean_flow_velocity(&self, x: f64) -> Option<f64> {
         let q = self.geometry.flow_rate_for_mean_velocity(self.u_mean);
         Some(self.geometry.mean_velocity(q, x))

@@ -145,6 +145,18 @@ pub trait VelocityModel: Send {
         Ok(())
     }
 
+    /// Solver state that influences future velocities only through warm starts and is too
+    /// large for the JSON checkpoint (the stored solves of a constriction's Krylov solve),
+    /// as bytes; `None`: nothing to keep.
+    fn save_solver_state(&self) -> Option<Vec<u8>> {
+        None
+    }
+
+    /// Restores [`VelocityModel::save_solver_state`].
+    fn load_solver_state(&mut self, _bytes: &[u8]) -> Result<(), DriverError> {
+        Ok(())
+    }
+
     /// Whether the model distinguishes `refresh_global` (has a lagged long-range part).
     fn has_global_part(&self) -> bool {
         false

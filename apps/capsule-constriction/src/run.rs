@@ -3,9 +3,9 @@
 //! Everything that determines the future of a run lives in [`Checkpoint`] (scene, integrator
 //! state with its first-same-as-last derivative, positions, the model's lagged state, the rows
 //! written so far, the protocol bookkeeping), written with exact float round trip (`serde_json`
-//! `float_roundtrip`), so `resume` continues bit for bit, except for a model whose solves are
-//! warm-started from state the checkpoint does not hold (the Krylov solve of a constriction:
-//! then to that solve's tolerance; docs/outputs.md).
+//! `float_roundtrip`), and the model's solver state too large for JSON (the stored solves a
+//! constriction's Krylov solve starts from) in a binary file beside it, so `resume` continues
+//! bit for bit (docs/outputs.md).
 
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::{Deserialize, Serialize};
@@ -69,6 +69,107 @@ pub struct Checkpoint {
     /// The capsule at the cross-sections crossed so far (`summary.json`'s `at_sections`).
     #[serde(default)]
     pub at_sections: Vec<crate::summary::AtSection>,
+    /// The model's solver state ([`VelocityModel::save_solver_state`]) beside the checkpoint,
+    /// when the model keeps one and the run has not finished.
+    #[serde(default)]
+    pub solver_state: Option<SolverStateFile>,
+}
+
+/// A binary file of solver state in the run directory, and what identifies its content.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct SolverStateFile {
+    /// File name in the run directory.
+    pub file: String,
+    /// Its length in bytes.
+    pub bytes: u64,
+    /// FNV-1a 64-bit hash of its bytes, hexadecimal.
+    pub fnv1a: String,
+}
+
+/// The two names the solver state alternates between: the file the last checkpoint refers to
+/// stays intact while the next one is written.
+const SOLVER_STATE_FILES: [&str; 2] = ["checkpoint-solver-0.bin", "checkpoint-solver-1.bin"];
+
+/// FNV-1a, 64 bits: identifies the solver state file a checkpoint was written with.
+fn fnv1a(bytes: &[u8]) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for &b in bytes {
+        h ^= u64::from(b);
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    format!("{h:016x}")
+}
+
+/// Writes the model's solver state for a checkpoint (the file the previous checkpoint refers
+/// to is left alone), or removes both files when there is none to keep (`keep = false`: the run
+/// finished).
+fn save_solver_state(
+    dir: &Path,
+    previous: Option<&SolverStateFile>,
+    model: &dyn VelocityModel,
+    keep: bool,
+) -> Result<Option<SolverStateFile>, DriverError> {
+    let bytes = if keep {
+        model.save_solver_state()
+    } else {
+        None
+    };
+    let Some(bytes) = bytes else {
+        for f in SOLVER_STATE_FILES {
+            let _ = std::fs::remove_file(dir.join(f));
+        }
+        return Ok(None);
+    };
+    let file = match previous {
+        Some(p) if p.file == SOLVER_STATE_FILES[0] => SOLVER_STATE_FILES[1],
+        _ => SOLVER_STATE_FILES[0],
+    };
+    output::write_atomic(&dir.join(file), &bytes)?;
+    Ok(Some(SolverStateFile {
+        file: file.to_string(),
+        bytes: bytes.len() as u64,
+        fnv1a: fnv1a(&bytes),
+    }))
+}
+
+/// Gives the model the solver state its checkpoint refers to; a missing or altered file is not
+/// an error (the run continues from a cold solve, to the solve tolerance): returns the log line
+/// that says which.
+fn load_solver_state(dir: &Path, ck: &Checkpoint, model: &mut dyn VelocityModel) -> String {
+    let Some(f) = &ck.solver_state else {
+        return String::new();
+    };
+    let path = dir.join(&f.file);
+    let bytes = match std::fs::read(&path) {
+        Ok(b) if b.len() as u64 == f.bytes && fnv1a(&b) == f.fnv1a => b,
+        Ok(_) => {
+            return format!(
+                "solver state {} does not match the checkpoint (length or hash): the first \
+                 global solve starts cold, so the run agrees with an uninterrupted one to the \
+                 solve tolerance, not bit for bit",
+                path.display()
+            );
+        }
+        Err(e) => {
+            return format!(
+                "solver state {} unreadable ({e}): the first global solve starts cold, so the \
+                 run agrees with an uninterrupted one to the solve tolerance, not bit for bit",
+                path.display()
+            );
+        }
+    };
+    match model.load_solver_state(&bytes) {
+        Ok(()) => format!(
+            "solver state restored from {} ({:.1} MB)",
+            f.file,
+            bytes.len() as f64 / 1e6
+        ),
+        Err(e) => format!(
+            "solver state {} refused ({e}): the first global solve starts cold, so the run \
+             agrees with an uninterrupted one to the solve tolerance, not bit for bit",
+            path.display()
+        ),
+    }
 }
 
 /// How to run.
@@ -194,6 +295,7 @@ pub fn run_scene(
         stop_reason: String::new(),
         x_rows: None,
         at_sections: Vec::new(),
+        solver_state: None,
     };
     let _ = std::fs::remove_file(opts.out_dir.join("run.log"));
     drive(ck, model, opts, false)
@@ -269,6 +371,12 @@ fn drive(
     for l in model.describe() {
         log.line(&format!("model: {l}"));
     }
+    if resumed {
+        let said = load_solver_state(&dir, &ck, &mut *model);
+        if !said.is_empty() {
+            log.line(&said);
+        }
+    }
     let r = &scene.resolution;
     let shape = GridShape::for_degree(r.sh_degree as usize);
     let n = 3 * shape.len();
@@ -302,6 +410,7 @@ fn drive(
     let ckpt_path = dir.join("checkpoint.json");
     let save = |ck: &mut Checkpoint, model: &dyn VelocityModel| -> Result<(), DriverError> {
         ck.model_state = model.save_state();
+        ck.solver_state = save_solver_state(&dir, ck.solver_state.as_ref(), model, !ck.finished)?;
         ck.wall_seconds = wall_before + started.elapsed().as_secs_f64();
         let text = serde_json::to_string(ck).map_err(|e| DriverError::Checkpoint {
             path: ckpt_path.clone(),

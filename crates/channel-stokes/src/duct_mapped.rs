@@ -452,6 +452,22 @@ impl DuctMapped {
         self.project(out);
     }
 
+    /// The stored solves of the warm start, oldest first.
+    pub fn warm_start(&self) -> Vec<(Vec<C>, Vec<C>)> {
+        self.previous
+            .pairs()
+            .map(|(b, x)| (b.to_vec(), x.to_vec()))
+            .collect()
+    }
+
+    /// Replaces the stored solves of the warm start (as [`DuctMapped::warm_start`] returned
+    /// them from a solver of the same grid).
+    pub fn set_warm_start(&mut self, pairs: Vec<(Vec<C>, Vec<C>)>) -> Result<(), ChannelError> {
+        crate::krylov::check_pairs(&pairs, self.x.len())?;
+        self.previous.replace(pairs);
+        Ok(())
+    }
+
     /// Solves with physical right-hand sides (force at interior nodes, wall velocity at wall
     /// nodes) and flux `q`; writes the physical solution into `field`.
     pub fn solve(

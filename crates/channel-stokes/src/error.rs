@@ -74,6 +74,12 @@ pub enum ChannelError {
         /// What the sparse assembly or factorization reported.
         reason: String,
     },
+    /// Warm start data ([`crate::WarmStart`]) that cannot be read.
+    #[error("warm start data: {reason}")]
+    WarmStart {
+        /// What is wrong with it.
+        reason: String,
+    },
     /// A configuration this solver does not handle (yet).
     #[error("unsupported: {what}")]
     Unsupported {

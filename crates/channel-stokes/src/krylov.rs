@@ -2,6 +2,7 @@
 //! deformed-duct solvers: the operator, the preconditioner and the inner product come from the
 //! caller; the Krylov basis lives in a reusable [`Fgmres`] workspace.
 
+use crate::ChannelError;
 use rayon::prelude::*;
 use realfft::num_complex::Complex64;
 
@@ -245,6 +246,17 @@ impl PreviousSolves {
         }
     }
 
+    /// The stored `(right-hand side, solution)` pairs, oldest first.
+    pub fn pairs(&self) -> impl Iterator<Item = (&[C], &[C])> {
+        self.pairs.iter().map(|(b, x)| (b.as_slice(), x.as_slice()))
+    }
+
+    /// Replaces the stored solves by `pairs` (oldest first), as [`PreviousSolves::pairs`]
+    /// returned them.
+    pub fn replace(&mut self, pairs: Vec<(Vec<C>, Vec<C>)>) {
+        self.pairs = pairs.into();
+    }
+
     /// Stores a converged solve, keeping the newest `depth`.
     pub fn record(&mut self, depth: usize, b: &[C], x: &[C]) {
         if depth == 0 {
@@ -265,6 +277,32 @@ impl PreviousSolves {
         xs.extend_from_slice(x);
         self.pairs.push_back((bs, xs));
     }
+}
+
+/// Checks that stored solves fit a solver whose vectors have `len` entries and hold finite
+/// numbers.
+pub(crate) fn check_pairs(pairs: &[(Vec<C>, Vec<C>)], len: usize) -> Result<(), ChannelError> {
+    for (b, x) in pairs {
+        for (name, v) in [
+            ("warm start right-hand side", b),
+            ("warm start solution", x),
+        ] {
+            if v.len() != len {
+                return Err(ChannelError::LengthMismatch {
+                    name,
+                    expected: len,
+                    got: v.len(),
+                });
+            }
+            if let Some(index) = v
+                .iter()
+                .position(|c| !(c.re.is_finite() && c.im.is_finite()))
+            {
+                return Err(ChannelError::NonFinite { name, index });
+            }
+        }
+    }
+    Ok(())
 }
 
 #[cfg(test)]

@@ -39,6 +39,9 @@
 //!   vector (a uniform divergence of the size of the injection). Each solve starts from the
 //!   combination of the last `warm_history` converged solutions whose right-hand sides best
 //!   match the new one (least squares in the solver's inner product, the residual norm's).
+//!   Those stored solves are a [`WarmStart`] value ([`ChannelSolver::warm_start`],
+//!   [`ChannelSolver::set_warm_start`], an exact little-endian byte form), so a restarted
+//!   computation continues bit for bit.
 //! - Wall points ([`GlobalSolver::wall_points`]): the grid nodes on the bottom wall, `(ix, iz)`
 //!   row-major, then those on the top wall.
 //! - Velocity at arbitrary points: [`Interpolation::Spectral`] (exact sum, the reference),
@@ -102,6 +105,7 @@ mod nufft;
 mod params;
 mod solver;
 mod spread;
+mod warm;
 
 pub use error::ChannelError;
 pub use field::{ChannelField, Interpolation};
@@ -111,6 +115,7 @@ pub use params::{
 };
 pub use solver::ChannelSolver;
 pub use spread::cutoff_s;
+pub use warm::WarmStart;
 
 /// Chebyshev-Gauss-Lobatto utilities (nodes, differentiation, Clenshaw-Curtis weights).
 pub mod chebyshev {

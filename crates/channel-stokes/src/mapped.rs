@@ -24,7 +24,7 @@ use crate::cheb;
 use crate::engine::FlatEngine;
 use crate::field::ChannelField;
 use crate::grid::Grid;
-use crate::krylov::{Fgmres, Preconditioned, PreviousSolves};
+use crate::krylov::{Fgmres, Preconditioned, PreviousSolves, check_pairs};
 use crate::mapped_fd::MappedFd;
 use crate::params::{ChannelSolverParams, MappedPreconditioner, SolveInfo};
 use rayon::prelude::*;
@@ -177,6 +177,51 @@ impl Mapped {
             pv: vec![C::default(); len],
             parallel: false,
         })
+    }
+
+    /// Switches to the preconditioner `params` asks for (building the finite-difference one on
+    /// first use). `psi` and the warm start belong to the preconditioner they were computed
+    /// with, so a switch forgets them.
+    fn use_preconditioner(
+        &mut self,
+        grid: &Grid,
+        eng: &FlatEngine,
+        params: &ChannelSolverParams,
+    ) -> Result<(), ChannelError> {
+        let wanted = effective_preconditioner(grid, params);
+        if wanted != self.kind {
+            if wanted == MappedPreconditioner::FiniteDifference && self.fd.is_none() {
+                self.fd = Some(Box::new(MappedFd::new(grid, &eng.modes.kx, &eng.modes.kz)?));
+            }
+            self.kind = wanted;
+            self.psi = None;
+            self.previous.clear();
+        }
+        Ok(())
+    }
+
+    /// The stored solves of the warm start, oldest first.
+    pub fn warm_start(&self) -> Vec<(Vec<C>, Vec<C>)> {
+        self.previous
+            .pairs()
+            .map(|(b, x)| (b.to_vec(), x.to_vec()))
+            .collect()
+    }
+
+    /// Replaces the stored solves of the warm start (as [`Mapped::warm_start`] returned them
+    /// from a solver of the same grid and parameters), after switching to the preconditioner
+    /// of `params` so that the next solve keeps them.
+    pub fn set_warm_start(
+        &mut self,
+        grid: &Grid,
+        eng: &FlatEngine,
+        params: &ChannelSolverParams,
+        pairs: Vec<(Vec<C>, Vec<C>)>,
+    ) -> Result<(), ChannelError> {
+        check_pairs(&pairs, self.x.len())?;
+        self.use_preconditioner(grid, eng, params)?;
+        self.previous.replace(pairs);
+        Ok(())
     }
 
     /// Assembled nonzeros and build seconds of the finite-difference preconditioner, once built.
@@ -544,16 +589,7 @@ impl Mapped {
         field: &mut ChannelField,
     ) -> Result<SolveInfo, ChannelError> {
         self.parallel = params.parallel;
-        let wanted = effective_preconditioner(grid, params);
-        if wanted != self.kind {
-            if wanted == MappedPreconditioner::FiniteDifference && self.fd.is_none() {
-                self.fd = Some(Box::new(MappedFd::new(grid, &eng.modes.kx, &eng.modes.kz)?));
-            }
-            // `psi` and the warm start belong to the preconditioner they were computed with.
-            self.kind = wanted;
-            self.psi = None;
-            self.previous.clear();
-        }
+        self.use_preconditioner(grid, eng, params)?;
         if self.psi.is_none() {
             // `psi` belongs to the operator; the flat preconditioner finds it (the blocks of
             // `mapped_fd` border the very directions it is made of, so a stalled solve with

@@ -7,6 +7,7 @@ use crate::field::{ChannelField, Interpolation};
 use crate::grid::Grid;
 use crate::mapped::Mapped;
 use crate::params::{ChannelSolverParams, MappedPreconditioner, SolveInfo};
+use crate::warm::WarmStart;
 use crate::{ChannelError, spread};
 use channel_geometry::{Channel, Spanwise};
 use ggem_stokes::{GgemError, GlobalSolver, PointForces};
@@ -381,6 +382,42 @@ impl ChannelSolver {
                 &mut self.field.phys[c],
                 &mut engine.xs,
             );
+        }
+    }
+
+    /// The solves the next one starts from (deformed walls; `ChannelSolverParams::warm_start`):
+    /// keep it with a checkpoint and give it back with [`ChannelSolver::set_warm_start`] to
+    /// continue bit for bit. `None` for straight walls (direct solve, nothing is kept).
+    pub fn warm_start(&self) -> Option<WarmStart> {
+        let pairs = match &self.backend {
+            Backend::Channel {
+                mapped: Some(mp), ..
+            } => mp.warm_start(),
+            Backend::Duct {
+                mapped: Some(mp), ..
+            } => mp.warm_start(),
+            _ => return None,
+        };
+        Some(WarmStart { pairs })
+    }
+
+    /// Restores [`ChannelSolver::warm_start`] of a solver of the same channel, grid and
+    /// parameters. Errors: vectors of another length or non-finite entries; stored solves for
+    /// a solver with straight walls.
+    pub fn set_warm_start(&mut self, warm: &WarmStart) -> Result<(), ChannelError> {
+        let pairs = warm.pairs.clone();
+        match &mut self.backend {
+            Backend::Channel {
+                engine,
+                mapped: Some(mp),
+            } => mp.set_warm_start(&self.grid, engine, &self.params, pairs),
+            Backend::Duct {
+                mapped: Some(mp), ..
+            } => mp.set_warm_start(pairs),
+            _ if pairs.is_empty() => Ok(()),
+            _ => Err(ChannelError::WarmStart {
+                reason: "stored solves for straight walls (a direct solve keeps none)".into(),
+            }),
         }
     }
 
