@@ -497,8 +497,17 @@ fn preset_iterations(name: &str, nx: usize, tol: f64, kind: MappedPreconditioner
     let t = std::time::Instant::now();
     let warm = solved(s.solve(0.0));
     let t_warm = t.elapsed();
+    // The bump keeps moving by 0.01 per solve: from the fourth solve on, the guess combines
+    // three previous moving solves (`warm_history` = 3), as in a run's time steps.
+    let mut moving = Vec::new();
+    let t = std::time::Instant::now();
+    for k in 2..7 {
+        s.set_wall_velocity_with(bump(-1.5 + 0.01 * k as f64));
+        moving.push(solved(s.solve(0.0)).iterations);
+    }
+    let t_moving = t.elapsed() / moving.len() as u32;
     eprintln!(
-        "{name} {nx}x{ny}x{nz} {kind:?} tol {tol:.0e}: background {} its ({t_bg:.2?}, incl. setup and null vector), bump cold {} its ({t_cold:.2?}), warm {} its ({t_warm:.2?})",
+        "{name} {nx}x{ny}x{nz} {kind:?} tol {tol:.0e}: background {} its ({t_bg:.2?}, incl. setup and null vector), bump cold {} its ({t_cold:.2?}), warm {} its ({t_warm:.2?}), moving on {moving:?} its ({t_moving:.2?} per solve)",
         bg.iterations, cold.iterations, warm.iterations
     );
     [bg.iterations, cold.iterations, warm.iterations]
