@@ -497,6 +497,29 @@ fn the_sweep_of_a_table_sets_the_duct_side_and_ca_of_each_point() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+#[test]
+fn grid_counts_in_the_tables_set_are_scaled_with_the_side_unless_scaling_is_off() {
+    let dir = tmpdir("plan-set");
+    for (scale, want) in [("true", [27, 21]), ("false", [21, 21])] {
+        let text = format!(
+            "fidelity = \"draft\"\nscale_grid = {scale}\n[axes]\na_over_w = [0.2, 0.25]\nca = [0.1, 0.2]\n[set]\n\"resolution.global_ny\" = 21\n\"resolution.global_nz\" = 21\n"
+        );
+        let spec = LutSpec::parse(&dir.join("t.toml"), &text).unwrap();
+        let plan = build::plan(&spec, &dir).unwrap();
+        for (p, (s, _)) in plan.points.iter().zip(spec.points()) {
+            // W = 5: 21 x 5/4 = 26.25 -> 27 (odd); W = 4 is the base side: as given.
+            let n = if s == 0.2 { want[0] } else { want[1] };
+            let r = &p.resolved.resolution;
+            assert_eq!(
+                (r.global_ny, r.global_nz),
+                (n, n),
+                "scale_grid = {scale}, a/W = {s}"
+            );
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 /// A throat table's point is the base constriction scaled by `s = W / H_0` as a whole (a
 /// similarity: walls, capsule start and end, grid), measured at the crossing of `x_c = 0`.
 #[test]
