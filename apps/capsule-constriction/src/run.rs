@@ -132,6 +132,10 @@ fn save_solver_state(
     }))
 }
 
+/// What a resume without its solver state means (log lines of [`load_solver_state`]).
+const COLD_RESUME: &str = "the first global solve starts cold, so the run agrees with an \
+                           uninterrupted one to the solve tolerance, not bit for bit";
+
 /// Gives the model the solver state its checkpoint refers to; a missing or altered file is not
 /// an error (the run continues from a cold solve, to the solve tolerance): returns the log line
 /// that says which.
@@ -140,35 +144,22 @@ fn load_solver_state(dir: &Path, ck: &Checkpoint, model: &mut dyn VelocityModel)
         return String::new();
     };
     let path = dir.join(&f.file);
-    let bytes = match std::fs::read(&path) {
-        Ok(b) if b.len() as u64 == f.bytes && fnv1a(&b) == f.fnv1a => b,
-        Ok(_) => {
-            return format!(
-                "solver state {} does not match the checkpoint (length or hash): the first \
-                 global solve starts cold, so the run agrees with an uninterrupted one to the \
-                 solve tolerance, not bit for bit",
-                path.display()
-            );
+    let p = path.display();
+    match std::fs::read(&path) {
+        Ok(b) if b.len() as u64 == f.bytes && fnv1a(&b) == f.fnv1a => {
+            match model.load_solver_state(&b) {
+                Ok(()) => format!(
+                    "solver state restored from {} ({:.1} MB)",
+                    f.file,
+                    b.len() as f64 / 1e6
+                ),
+                Err(e) => format!("solver state {p} refused ({e}): {COLD_RESUME}"),
+            }
         }
-        Err(e) => {
-            return format!(
-                "solver state {} unreadable ({e}): the first global solve starts cold, so the \
-                 run agrees with an uninterrupted one to the solve tolerance, not bit for bit",
-                path.display()
-            );
-        }
-    };
-    match model.load_solver_state(&bytes) {
-        Ok(()) => format!(
-            "solver state restored from {} ({:.1} MB)",
-            f.file,
-            bytes.len() as f64 / 1e6
+        Ok(_) => format!(
+            "solver state {p} does not match the checkpoint (length or hash): {COLD_RESUME}"
         ),
-        Err(e) => format!(
-            "solver state {} refused ({e}): the first global solve starts cold, so the run \
-             agrees with an uninterrupted one to the solve tolerance, not bit for bit",
-            path.display()
-        ),
+        Err(e) => format!("solver state {p} unreadable ({e}): {COLD_RESUME}"),
     }
 }
 

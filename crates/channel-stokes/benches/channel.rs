@@ -60,6 +60,17 @@ fn channel(constricted: bool) -> Arc<Channel> {
     })
 }
 
+/// `p` with one stored solve for the warm start: the warm rows alternate between two data
+/// sets, which the default guess from three solves would reproduce exactly (no iteration); one
+/// stored solve keeps them the warm start from a single previous solution (the change of one
+/// time step).
+fn one_stored_solve(p: &ChannelSolverParams) -> ChannelSolverParams {
+    ChannelSolverParams {
+        warm_history: 1,
+        ..p.clone()
+    }
+}
+
 fn forcing(s: &mut ChannelSolver, scale: f64) {
     // A smooth capsule-sized force blob near x = -9 (the hold position of S6).
     s.set_force_with(|p| {
@@ -138,13 +149,7 @@ fn bench_duct(c: &mut Criterion) {
             g.bench_function(format!("duct_d6_cold_t{threads}/{tag}"), |b| {
                 b.iter(|| pool.install(|| s.solve(16.0).unwrap()))
             });
-            // The warm rows alternate between two data sets, which the default guess from three
-            // solves would reproduce exactly (no iteration): one stored solve keeps them the warm start
-            // from a single previous solution (the change of one time step).
-            let one = ChannelSolverParams {
-                warm_history: 1,
-                ..p.clone()
-            };
+            let one = one_stored_solve(&p);
             let mut s = pool.install(|| ChannelSolver::new(d6.clone(), one).unwrap());
             forcing(&mut s, 1.0);
             pool.install(|| s.solve(16.0).unwrap());
@@ -231,13 +236,7 @@ fn bench(c: &mut Criterion) {
             g.bench_function(format!("constricted_cold_t{threads}/{tag}"), |b| {
                 b.iter(|| pool.install(|| s.solve(56.0).unwrap()))
             });
-            // The warm rows alternate between two data sets, which the default guess from three
-            // solves would reproduce exactly (no iteration): one stored solve keeps them the warm start
-            // from a single previous solution (the change of one time step).
-            let one = ChannelSolverParams {
-                warm_history: 1,
-                ..p.clone()
-            };
+            let one = one_stored_solve(&p);
             let mut s = ChannelSolver::new(channel(true), one).unwrap();
             forcing(&mut s, 1.0);
             pool.install(|| s.solve(56.0).unwrap());
@@ -325,13 +324,7 @@ fn bench_presets(c: &mut Criterion) {
                 g.bench_function(format!("mapped_cold_{tag}/{name}_{nx}"), |b| {
                     b.iter(|| s.solve(0.0).unwrap())
                 });
-                // The warm rows alternate between two data sets, which the default guess from three
-                // solves would reproduce exactly (no iteration): one stored solve keeps them the warm start
-                // from a single previous solution (the change of one time step).
-                let one = ChannelSolverParams {
-                    warm_history: 1,
-                    ..p.clone()
-                };
+                let one = one_stored_solve(&p);
                 let mut s = ChannelSolver::new(ch.clone(), one).unwrap();
                 s.set_force_with(|_| [0.0; 3]);
                 s.set_wall_velocity_with(bump(-1.5));

@@ -454,18 +454,13 @@ impl DuctMapped {
 
     /// The stored solves of the warm start, oldest first.
     pub fn warm_start(&self) -> Vec<(Vec<C>, Vec<C>)> {
-        self.previous
-            .pairs()
-            .map(|(b, x)| (b.to_vec(), x.to_vec()))
-            .collect()
+        self.previous.snapshot()
     }
 
     /// Replaces the stored solves of the warm start (as [`DuctMapped::warm_start`] returned
     /// them from a solver of the same grid).
     pub fn set_warm_start(&mut self, pairs: Vec<(Vec<C>, Vec<C>)>) -> Result<(), ChannelError> {
-        crate::krylov::check_pairs(&pairs, self.x.len())?;
-        self.previous.replace(pairs);
-        Ok(())
+        self.previous.replace(pairs, self.x.len())
     }
 
     /// Solves with physical right-hand sides (force at interior nodes, wall velocity at wall

@@ -246,15 +246,22 @@ impl PreviousSolves {
         }
     }
 
-    /// The stored `(right-hand side, solution)` pairs, oldest first.
-    pub fn pairs(&self) -> impl Iterator<Item = (&[C], &[C])> {
-        self.pairs.iter().map(|(b, x)| (b.as_slice(), x.as_slice()))
+    /// A copy of the stored `(right-hand side, solution)` pairs, oldest first.
+    pub fn snapshot(&self) -> Vec<(Vec<C>, Vec<C>)> {
+        self.pairs.iter().cloned().collect()
     }
 
-    /// Replaces the stored solves by `pairs` (oldest first), as [`PreviousSolves::pairs`]
-    /// returned them.
-    pub fn replace(&mut self, pairs: Vec<(Vec<C>, Vec<C>)>) {
+    /// Replaces the stored solves by `pairs` (oldest first, as [`PreviousSolves::snapshot`]
+    /// returned them) after checking that they fit a solver whose vectors have `len` entries
+    /// and hold finite numbers; on an error nothing changes.
+    pub fn replace(
+        &mut self,
+        pairs: Vec<(Vec<C>, Vec<C>)>,
+        len: usize,
+    ) -> Result<(), ChannelError> {
+        check_pairs(&pairs, len)?;
         self.pairs = pairs.into();
+        Ok(())
     }
 
     /// Stores a converged solve, keeping the newest `depth`.
@@ -281,7 +288,7 @@ impl PreviousSolves {
 
 /// Checks that stored solves fit a solver whose vectors have `len` entries and hold finite
 /// numbers.
-pub(crate) fn check_pairs(pairs: &[(Vec<C>, Vec<C>)], len: usize) -> Result<(), ChannelError> {
+fn check_pairs(pairs: &[(Vec<C>, Vec<C>)], len: usize) -> Result<(), ChannelError> {
     for (b, x) in pairs {
         for (name, v) in [
             ("warm start right-hand side", b),

@@ -24,7 +24,7 @@ use crate::cheb;
 use crate::engine::FlatEngine;
 use crate::field::ChannelField;
 use crate::grid::Grid;
-use crate::krylov::{Fgmres, Preconditioned, PreviousSolves, check_pairs};
+use crate::krylov::{Fgmres, Preconditioned, PreviousSolves};
 use crate::mapped_fd::MappedFd;
 use crate::params::{ChannelSolverParams, MappedPreconditioner, SolveInfo};
 use rayon::prelude::*;
@@ -202,10 +202,7 @@ impl Mapped {
 
     /// The stored solves of the warm start, oldest first.
     pub fn warm_start(&self) -> Vec<(Vec<C>, Vec<C>)> {
-        self.previous
-            .pairs()
-            .map(|(b, x)| (b.to_vec(), x.to_vec()))
-            .collect()
+        self.previous.snapshot()
     }
 
     /// Replaces the stored solves of the warm start (as [`Mapped::warm_start`] returned them
@@ -218,10 +215,9 @@ impl Mapped {
         params: &ChannelSolverParams,
         pairs: Vec<(Vec<C>, Vec<C>)>,
     ) -> Result<(), ChannelError> {
-        check_pairs(&pairs, self.x.len())?;
+        // Switching first: a switch forgets the stored solves.
         self.use_preconditioner(grid, eng, params)?;
-        self.previous.replace(pairs);
-        Ok(())
+        self.previous.replace(pairs, self.x.len())
     }
 
     /// Assembled nonzeros and build seconds of the finite-difference preconditioner, once built.

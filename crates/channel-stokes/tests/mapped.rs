@@ -626,11 +626,7 @@ fn moving_blob_iterations(history: usize, solves: usize) -> Vec<usize> {
     let mut its = Vec::new();
     for k in 0..solves {
         let c = [-1.5 + 0.05 * k as f64, 0.3, 0.2];
-        s.set_force_with(|x| {
-            let r2 = (x[0] - c[0]).powi(2) + (x[1] - c[1]).powi(2) + (x[2] - c[2]).powi(2);
-            let g = (-r2 / 0.5).exp();
-            [g, 0.3 * g, 0.0]
-        });
+        s.set_force_with(common::gaussian_blob(c, [1.0, 0.3, 0.0]));
         let info = s.solve(1.0).unwrap();
         assert!(info.residual <= 1e-8, "{info:?}");
         its.push(info.iterations);

@@ -30,11 +30,7 @@ fn constricted(length: f64, depth: f64, spanwise: Spanwise) -> Arc<Channel> {
 /// A Gaussian force blob at the `k`-th position of a path through the throat.
 fn blob(s: &mut ChannelSolver, k: usize) {
     let c = [-1.5 + 0.1 * k as f64, 0.3, 0.2];
-    s.set_force_with(|x| {
-        let r2 = (x[0] - c[0]).powi(2) + (x[1] - c[1]).powi(2) + (x[2] - c[2]).powi(2);
-        let g = (-r2 / 0.5).exp();
-        [g, 0.3 * g, -0.2 * g]
-    });
+    s.set_force_with(common::gaussian_blob(c, [1.0, 0.3, -0.2]));
 }
 
 /// Bits of the solution of the `k`-th solve and its iteration count.

@@ -62,3 +62,12 @@ pub fn flat_channel(length: f64, depth: f64, yb: f64, yt: f64) -> Arc<Channel> {
         top: Box::new(Flat(yt)),
     })
 }
+
+/// Force density of a Gaussian blob `exp(-|x - c|^2 / 0.5) * amp` (a capsule-sized load).
+pub fn gaussian_blob(c: [f64; 3], amp: [f64; 3]) -> impl Fn([f64; 3]) -> [f64; 3] {
+    move |x| {
+        let r2 = (x[0] - c[0]).powi(2) + (x[1] - c[1]).powi(2) + (x[2] - c[2]).powi(2);
+        let g = (-r2 / 0.5).exp();
+        [amp[0] * g, amp[1] * g, amp[2] * g]
+    }
+}
