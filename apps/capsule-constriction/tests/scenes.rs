@@ -489,7 +489,7 @@ fn the_model_reads_the_resolved_resolution() {
 
 #[test]
 fn the_log_names_the_global_preconditioner_and_its_memory() {
-    // S4 at draft: grid 96 x 17 x 24, 12 spanwise blocks of 40 nx (4 ny)^2 bytes = 0.213 GB of
+    // S4 at draft: grid 96 x 17 x 24, 12 spanwise blocks of 26 nx (4 ny)^2 bytes = 0.139 GB of
     // factors, within the default 4 GB; a budget below it gives the flat preconditioner.
     let describe = |sets: &[&str]| {
         capsule_constriction::physics::build_model(&preset("S4", sets).unwrap())
@@ -499,12 +499,12 @@ fn the_log_names_the_global_preconditioner_and_its_memory() {
     };
     let d = describe(&[]);
     assert!(
-        d.contains("preconditioner: finite differences") && d.contains("0.21 GB"),
+        d.contains("preconditioner: finite differences") && d.contains("0.14 GB"),
         "{d}"
     );
-    let d = describe(&["resolution.preconditioner_memory_gb=0.2"]);
+    let d = describe(&["resolution.preconditioner_memory_gb=0.1"]);
     assert!(
-        d.contains("preconditioner: flat channel") && d.contains("0.21 GB > "),
+        d.contains("preconditioner: flat channel") && d.contains("0.14 GB > "),
         "{d}"
     );
 }

@@ -21,9 +21,13 @@
 //!
 //! and a solve is one pass over the stored blocks: forward `z_i = r_i - M_i z_{i-1}`, back
 //! `y_i = S_i^{-1} (z_i - U_i y_{i+1})`, then `x_border = Sigma^{-1} (r_border - C y)` and
-//! `x_chain = y - W x_border`. Storage: `M_i`, `S_i^{-1}`, `U_i` per column plus the dense
-//! `W` and `C` (`n_chain x s` each), about `5 nx b^2` entries, where a general sparse LU of the
-//! same matrix needs about 8 (and repacks its panels at every solve). The factorization is done
+//! `x_chain = y - W x_border`. Storage: the dense `M_i` and `S_i^{-1}` per column and the
+//! dense `W` (`n_chain x s`), about `3 nx b^2` entries, where a general sparse LU of the same
+//! matrix needs about 8 (and repacks its panels at every solve); `U_i` (the finite-difference
+//! coupling to the next column) and `C` (the border's rows) keep their nonzeros only, by
+//! columns, a few percent of a dense block each. A solve streams every stored entry once, so
+//! its cost is the memory traffic of those `3 nx b^2` values; the sparse products add the same
+//! terms in the same order as dense ones would, minus the zero terms (the same bits). The factorization is done
 //! and stored in `f64` (single-precision blocks were measured and dropped, docs/performance.md),
 //! column-major, so that the solve is a sequence of vectorizable column updates applied to two
 //! right-hand sides in one pass.
@@ -43,15 +47,18 @@ pub(crate) struct BlockCyclic {
     nx: usize,
     b: usize,
     s: usize,
-    /// Per chain column `i`: `M_i` (zero for `i = 0`), `S_i^{-1}`, `U_i` (zero for the last),
-    /// each `b x b` column-major.
+    /// Per chain column `i`: `M_i` (zero for `i = 0`) and `S_i^{-1}`, each `b x b`
+    /// column-major (both mostly full).
     m: Vec<f64>,
     sinv: Vec<f64>,
-    up: Vec<f64>,
+    /// Per chain column `i`: `U_i` (empty for the last), sparse: the finite-difference coupling
+    /// to the next column, about a tenth of the block.
+    up: Vec<SparseCols>,
     /// `W = T^{-1} B`, `n_chain x s` column-major.
     w: Vec<f64>,
-    /// `C`, `s x n_chain` column-major.
-    c: Vec<f64>,
+    /// `C`, `s x n_chain`, sparse: the border rows couple to the two chain ends and, for the
+    /// extras, to a few entries per column.
+    c: SparseCols,
     /// `Sigma^{-1}`, `s x s` column-major.
     sigma_inv: Vec<f64>,
 }
@@ -96,6 +103,70 @@ fn gemv2(a: &[f64], n: usize, sign: f64, x: [&[f64]; 2], y0: &mut [f64], y1: &mu
         for ((p, q), &c) in y0.iter_mut().zip(y1.iter_mut()).zip(col) {
             *p += c * u;
             *q += c * v;
+        }
+    }
+}
+
+/// A matrix stored by columns, the nonzero entries only (compressed sparse columns, rows
+/// ascending within a column). Built from a dense block by dropping exact zeros, so that a
+/// product with it adds the same terms in the same order as the dense product, minus the
+/// `0 x` terms.
+#[derive(Clone, Debug, Default)]
+struct SparseCols {
+    /// Start of column `j`'s entries in `rows` / `vals`; `ncols + 1` offsets.
+    start: Vec<u32>,
+    rows: Vec<u32>,
+    vals: Vec<f64>,
+}
+
+impl SparseCols {
+    /// From a row-major dense `n x m` matrix.
+    fn from_row_major(a: &[f64], n: usize, m: usize) -> Self {
+        assert!(n * m <= a.len() && n <= u32::MAX as usize);
+        let mut out = Self {
+            start: Vec::with_capacity(m + 1),
+            ..Self::default()
+        };
+        out.start.push(0);
+        for j in 0..m {
+            for i in 0..n {
+                let v = a[i * m + j];
+                if v != 0.0 {
+                    out.rows.push(i as u32);
+                    out.vals.push(v);
+                }
+            }
+            let len = u32::try_from(out.vals.len()).expect("sparse block under 2^32 entries");
+            out.start.push(len);
+        }
+        out
+    }
+
+    /// Stored entries.
+    #[cfg(test)]
+    fn nnz(&self) -> usize {
+        self.vals.len()
+    }
+
+    /// Bytes of the values and indices.
+    fn bytes(&self) -> usize {
+        8 * self.vals.len() + 4 * (self.rows.len() + self.start.len())
+    }
+
+    /// `y += sign A x` for two right-hand sides, as [`gemv2`] on the dense matrix.
+    #[inline]
+    fn gemv2(&self, sign: f64, x: [&[f64]; 2], y0: &mut [f64], y1: &mut [f64]) {
+        for (j, w) in self.start.windows(2).enumerate() {
+            let (u, v) = (sign * x[0][j], sign * x[1][j]);
+            if u == 0.0 && v == 0.0 {
+                continue;
+            }
+            let (lo, hi) = (w[0] as usize, w[1] as usize);
+            for (&r, &c) in self.rows[lo..hi].iter().zip(&self.vals[lo..hi]) {
+                let r = r as usize;
+                y0[r] += c * u;
+                y1[r] += c * v;
+            }
         }
     }
 }
@@ -240,11 +311,20 @@ impl BlockCyclic {
             s,
             m: blocks(&m),
             sinv: blocks(&sinv),
-            up: blocks(&up),
+            up: up
+                .chunks_exact(bb)
+                .map(|blk| SparseCols::from_row_major(blk, b, b))
+                .collect(),
             w: to_col(&w, nch, s),
-            c: to_col(&cm, s, nch),
+            c: SparseCols::from_row_major(&cm, s, nch),
             sigma_inv: to_col(&sigma_inv, s, s),
         })
+    }
+
+    /// Bytes of the stored factors.
+    pub(crate) fn bytes(&self) -> usize {
+        let dense = self.m.len() + self.sinv.len() + self.w.len() + self.sigma_inv.len();
+        8 * dense + self.up.iter().map(SparseCols::bytes).sum::<usize>() + self.c.bytes()
     }
 
     /// Order of the matrix.
@@ -283,14 +363,7 @@ impl BlockCyclic {
             let (h1, r1) = x1.split_at_mut((i + 1) * b);
             let (z0, z1) = (&mut h0[i * b..], &mut h1[i * b..]);
             if i + 1 < nc {
-                gemv2(
-                    &self.up[i * bb..(i + 1) * bb],
-                    b,
-                    -1.0,
-                    [&r0[..b], &r1[..b]],
-                    z0,
-                    z1,
-                );
+                self.up[i].gemv2(-1.0, [&r0[..b], &r1[..b]], z0, z1);
             }
             t0.fill(0.0);
             t1.fill(0.0);
@@ -302,7 +375,7 @@ impl BlockCyclic {
         {
             let (y0, rb0) = x0.split_at_mut(nch);
             let (y1, rb1) = x1.split_at_mut(nch);
-            gemv2(&self.c, s, -1.0, [y0, y1], rb0, rb1);
+            self.c.gemv2(-1.0, [y0, y1], rb0, rb1);
             u0.fill(0.0);
             u1.fill(0.0);
             gemv2(&self.sigma_inv, s, 1.0, [rb0, rb1], u0, u1);
@@ -317,6 +390,37 @@ impl BlockCyclic {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The sparse product adds the dense product's nonzero terms in the dense product's order,
+    /// so the two agree bit for bit (the solve's results do not depend on the storage).
+    #[test]
+    fn sparse_columns_multiply_as_the_dense_block() {
+        let (n, m) = (9, 7);
+        let mut rng = capsule_test_support::Rng(20_261_224);
+        let a: Vec<f64> = (0..n * m)
+            .map(|_| {
+                let v = rng.symmetric();
+                if v.abs() < 0.6 { 0.0 } else { v }
+            })
+            .collect();
+        let sp = SparseCols::from_row_major(&a, n, m);
+        assert!(sp.nnz() > 0 && sp.nnz() < n * m);
+        let mut x: Vec<f64> = (0..m).map(|_| rng.symmetric()).collect();
+        x[2] = 0.0;
+        let x1: Vec<f64> = (0..m).map(|_| rng.symmetric()).collect();
+        let y: Vec<f64> = (0..n).map(|_| rng.symmetric()).collect();
+        let (mut d0, mut d1, mut s0, mut s1) = (y.clone(), y.clone(), y.clone(), y.clone());
+        gemv2(&to_col(&a, n, m), n, -1.0, [&x, &x1], &mut d0, &mut d1);
+        sp.gemv2(-1.0, [&x, &x1], &mut s0, &mut s1);
+        for (d, s) in d0.iter().chain(&d1).zip(s0.iter().chain(&s1)) {
+            assert_eq!(d.to_bits(), s.to_bits());
+        }
+        // And the product is the product: against a plain sum.
+        for i in 0..n {
+            let want = y[i] - (0..m).map(|j| a[i * m + j] * x[j]).sum::<f64>();
+            assert!((s0[i] - want).abs() < 1e-14);
+        }
+    }
 
     /// A random bordered periodic block-tridiagonal matrix (diagonally weighted so that the
     /// chain's Schur complements are regular, with pressure-like zero diagonal entries inside

@@ -220,9 +220,12 @@ impl Mapped {
         self.previous.replace(pairs, self.x.len())
     }
 
-    /// Assembled nonzeros and build seconds of the finite-difference preconditioner, once built.
-    pub fn fd_build(&self) -> Option<(usize, f64)> {
-        self.fd.as_ref().map(|f| (f.nnz, f.build_seconds))
+    /// Assembled nonzeros, build seconds and stored factor bytes of the finite-difference
+    /// preconditioner, once built.
+    pub fn fd_build(&self) -> Option<(usize, f64, f64)> {
+        self.fd
+            .as_ref()
+            .map(|f| (f.nnz, f.build_seconds, f.factor_bytes))
     }
 
     fn dot(&self, ny: usize, a: &[C], b: &[C]) -> f64 {

@@ -98,6 +98,8 @@ pub(crate) struct MappedFd {
     pub nnz: usize,
     /// Wall time of assembly and factorization, seconds.
     pub build_seconds: f64,
+    /// Bytes of the stored factors (the dense blocks and the sparse ones with their indices).
+    pub factor_bytes: f64,
 }
 
 impl std::fmt::Debug for MappedFd {
@@ -121,13 +123,16 @@ fn alt(j: usize) -> f64 {
 impl MappedFd {
     /// Estimated bytes of the factors for `grid`, the budget rule that chooses this
     /// preconditioner (module `mapped`, [`crate::ChannelSolverParams::preconditioner_memory`]):
-    /// the block elimination stores about `5 nx (4 ny)^2` `f64` entries per block (module
-    /// `blockcyclic`), so `40 nx (4 ny)^2` bytes per block.
+    /// the block elimination stores three dense `f64` blocks of `(4 ny)^2` per column (`M_i`,
+    /// `S_i^{-1}` and the rows of `W`) and the sparse `U_i` and `C` (module `blockcyclic`), taken
+    /// as a quarter block more: `26 nx (4 ny)^2` bytes per block. Measured against the stored
+    /// bytes (`ChannelSolver::preconditioner_build`): 7 % above them on the draft S4 grid
+    /// (docs/performance.md).
     pub fn estimated_bytes(grid: &Grid) -> f64 {
         let nzc = grid.nz / 2 + 1;
         let blocks = if grid.nz > 1 { nzc - 1 } else { 1 };
         let nb = (4 * grid.ny) as f64;
-        40.0 * blocks as f64 * grid.nx as f64 * nb * nb
+        26.0 * blocks as f64 * grid.nx as f64 * nb * nb
     }
 
     /// Assembles and factors the blocks of every `kz` of `grid` (a `z`-periodic channel).
@@ -192,6 +197,11 @@ impl MappedFd {
                 f
             }));
         }
+        let factor_bytes = blocks
+            .iter()
+            .flatten()
+            .map(BlockCyclic::bytes)
+            .sum::<usize>() as f64;
         let shift = (0..nx)
             .map(|m| {
                 if m == nx / 2 {
@@ -230,6 +240,7 @@ impl MappedFd {
                 .collect(),
             nnz,
             build_seconds: start.elapsed().as_secs_f64(),
+            factor_bytes,
         })
     }
 

@@ -37,7 +37,7 @@ pub struct ChannelSolverParams {
     /// Right preconditioner of the deformed `z`-periodic channel's Krylov solve.
     pub preconditioner: MappedPreconditioner,
     /// Largest memory (bytes) the finite-difference preconditioner's factors may take, estimated
-    /// as `40 nx (4 ny)^2` bytes per spanwise block (`nz / 2` blocks, one for `nz = 1`); a grid
+    /// as `26 nx (4 ny)^2` bytes per spanwise block (`nz / 2` blocks, one for `nz = 1`); a grid
     /// whose factors would need more gets [`MappedPreconditioner::FlatMeanGap`] instead.
     pub preconditioner_memory: f64,
 }

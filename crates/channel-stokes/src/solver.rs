@@ -161,9 +161,10 @@ impl ChannelSolver {
         }
     }
 
-    /// Assembled nonzeros and wall seconds (assembly and factorization) of the finite-difference
-    /// preconditioner of a deformed `z`-periodic channel, once the first solve has built it.
-    pub fn preconditioner_build(&self) -> Option<(usize, f64)> {
+    /// Assembled nonzeros, wall seconds (assembly and factorization) and stored factor bytes of
+    /// the finite-difference preconditioner of a deformed `z`-periodic channel, once the first
+    /// solve has built it.
+    pub fn preconditioner_build(&self) -> Option<(usize, f64, f64)> {
         match &self.backend {
             Backend::Channel {
                 mapped: Some(m), ..

@@ -482,9 +482,11 @@ fn preset_iterations(name: &str, nx: usize, tol: f64, kind: MappedPreconditioner
     let t = std::time::Instant::now();
     let (_, bg) = s.background(1.0).unwrap();
     let t_bg = t.elapsed();
-    if let Some((nnz, secs)) = s.preconditioner_build() {
+    if let Some((nnz, secs, bytes)) = s.preconditioner_build() {
         eprintln!(
-            "{name} {nx}x{ny}x{nz}: preconditioner {nnz} assembled nonzeros, built in {secs:.2} s, resident memory +{:.0} MiB over the first solve",
+            "{name} {nx}x{ny}x{nz}: preconditioner {nnz} assembled nonzeros, built in {secs:.2} s, factors {:.3} GB (estimate {:.3} GB), resident memory +{:.0} MiB over the first solve",
+            bytes / 1e9,
+            s.preconditioner_choice().map_or(f64::NAN, |(_, e)| e) / 1e9,
             rss_mib() - rss0
         );
     }

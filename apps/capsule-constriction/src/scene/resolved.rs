@@ -94,7 +94,7 @@ pub struct ResolutionConfig {
     /// Skip the wall correction while the capsule is farther than this from every wall.
     pub wall_skip_distance: f64,
     /// Memory (GB, 1e9 bytes) the finite-difference preconditioner of a constricted
-    /// z-periodic channel may take (estimated `40 nx (4 ny)^2 nz/2` bytes); above it the global
+    /// z-periodic channel may take (estimated `26 nx (4 ny)^2 nz/2` bytes); above it the global
     /// solve uses the flat one (2-5x the iterations; docs/performance.md).
     pub preconditioner_memory_gb: f64,
     /// Unbounded scenes: use the GGEM split (local + free-space smooth part, which
