@@ -1,8 +1,9 @@
 //! End-to-end benches: one full time step of the composed model per fidelity preset.
 //!
 //! `capsule-constriction/step/<fidelity>`: straight-channel scene (load + local singular
-//! quadrature + channel-stokes global solve + background), one Bogacki-Shampine step (3 velocity
-//! evaluations). `capsule-constriction/step-S4/<fidelity>`: the same on the S4 constriction
+//! quadrature + channel-stokes global solve + background), one step of the preset's integrator
+//! (explicit Bogacki-Shampine at draft, IMEX at standard and paper; the global part solved once
+//! per step). `capsule-constriction/step-S4/<fidelity>`: the same on the S4 constriction
 //! (mapped walls, GMRES global solve, capsule at its start position `x = -8`).
 //! `capsule-constriction/step-shear/<fidelity>`: unbounded shear scene (no mesh).
 //! The step size is fixed (1e-3) so every iteration does the same work; planning is outside the

@@ -66,31 +66,28 @@ impl Fidelity {
             dt_min: 1e-8,
             dt_max: 0.25,
             global_every: 1,
-            // Draft and standard solve the global part once per step and extrapolate it
-            // through the step's stages: draft 2.8-3.3x less CPU on the S4 passages, the
-            // capsule's motion moved by <= 0.07 % and the shape by <= 0.16 %; standard (with
-            // IMEX) 2.3-3.7x less wall time, shape within 0.02 % (docs/performance.md, "The
-            // lagged global part", "Standard: ..."). Paper: not measured, unlagged.
-            global_lag: if self == Fidelity::Paper {
-                super::GlobalLagKind::Hold
-            } else {
-                super::GlobalLagKind::Linear
-            },
+            // Every preset solves the global part once per step and extrapolates it through
+            // the step's stages: draft 2.8-3.3x less CPU on the S4 passages, the capsule's
+            // motion moved by <= 0.07 % and the shape by <= 0.16 %; standard (with IMEX)
+            // 2.3-3.7x less wall time, shape within 0.02 %; paper (with IMEX) 2.8x less CPU
+            // than the explicit every-stage passage, every headline observable within
+            // 0.021 % of it (docs/performance.md, "The lagged global part", "Standard: ...";
+            // docs/results/study/README.md, "The paper preset").
+            global_lag: super::GlobalLagKind::Linear,
             wall_skip_distance: 2.0,
-            // The solver's default, 4 GB: the paper grid's factors on S4 take 2.85 GB
+            // The solver's default, 4 GB: the paper grid's factors on S4 take about 1.85 GB
             // (docs/performance.md).
             preconditioner_memory_gb: channel_stokes::PRECONDITIONER_MEMORY / 1e9,
             unbounded_split: false,
-            // Standard steps with IMEX: at p = 16 the explicit step sits at its elastic
-            // stability limit even at Ca = 0.6 (S4 passages: 381 steps against 620 at
-            // Ca = 0.3, the observables within 0.02 % but x_99; docs/performance.md, "Stiff
-            // step"). Draft stays explicit (at Ca >= 0.3 its steps are set by accuracy; IMEX at
-            // Ca = 0.05 needs rtol = 1e-5 to match it); paper stays explicit (its IMEX passages
-            // are compared with standard and draft only, docs/results/study).
-            integrator: if self == Fidelity::Standard {
-                super::IntegratorKind::Imex
-            } else {
+            // Standard and paper step with IMEX: at p = 16 and 24 the explicit step sits at its
+            // elastic stability limit even at Ca = 0.6 (S4 passages at Ca = 0.3: standard 381
+            // steps against 620, the observables within 0.02 % but x_99; paper 670 against
+            // 1442; docs/performance.md, "Stiff step"). Draft stays explicit (at Ca >= 0.3 its
+            // steps are set by accuracy; IMEX at Ca = 0.05 needs rtol = 1e-5 to match it).
+            integrator: if self == Fidelity::Draft {
                 super::IntegratorKind::Explicit
+            } else {
+                super::IntegratorKind::Imex
             },
         }
     }
@@ -106,7 +103,7 @@ impl Fidelity {
                 "an S4 passage takes 6-8 min on 2 cores (Ca 0.3, 0.6), 2.3-3.7x less than with the explicit step and every stage solved, whose motion and shape it matches to <= 0.02 % (x_99, a fitted extrapolation, 0.4 %); within 0.09 % of paper passages at Ca 0.05, 0.3 and 0.6 on every headline observable (the throat gap; the rest <= 0.03 %)"
             }
             Fidelity::Paper => {
-                "the reference study's resolution (p = 24, 25 x 50 points); a passage with this preset takes hours (estimated 6-7 h, not run), 37-43 min with --set resolution.integrator=imex --set resolution.global_lag=linear (S4, Ca 0.3 and 0.05, 2 cores; Ca 0.6 about 46 min from its CPU time; that lag is measured at standard and draft only)"
+                "the reference study's resolution (p = 24, 25 x 50 points); an S4 passage takes 21 min on 2 cores (Ca 0.3), a third of the CPU of the explicit step with every stage solved, whose headline observables it matches to 0.021 % (x_99, a fitted extrapolation, 0.1 %)"
             }
         }
     }
