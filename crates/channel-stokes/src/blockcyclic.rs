@@ -25,12 +25,13 @@
 //! dense `W` (`n_chain x s`), about `3 nx b^2` entries, where a general sparse LU of the same
 //! matrix needs about 8 (and repacks its panels at every solve); `U_i` (the finite-difference
 //! coupling to the next column) and `C` (the border's rows) keep their nonzeros only, by
-//! columns, a few percent of a dense block each. A solve streams every stored entry once, so
+//! columns, a tenth of a dense block or less. A solve streams every stored entry once, so
 //! its cost is the memory traffic of those `3 nx b^2` values; the sparse products add the same
-//! terms in the same order as dense ones would, minus the zero terms (the same bits). The factorization is done
-//! and stored in `f64` (single-precision blocks were measured and dropped, docs/performance.md),
-//! column-major, so that the solve is a sequence of vectorizable column updates applied to two
-//! right-hand sides in one pass.
+//! terms in the same order as dense ones would, minus the zero terms (the same bits).
+//!
+//! The factorization is done and stored in `f64` (single-precision blocks were measured and
+//! dropped, docs/performance.md), column-major, so that the solve is a sequence of vectorizable
+//! column updates applied to two right-hand sides in one pass.
 //!
 //! No pivoting across columns means a column's Schur complement `S_i` must be invertible: a
 //! singular or tiny pivot inside one is reported as [`ChannelError::SingularSystem`].
@@ -415,7 +416,9 @@ mod tests {
         for (d, s) in d0.iter().chain(&d1).zip(s0.iter().chain(&s1)) {
             assert_eq!(d.to_bits(), s.to_bits());
         }
-        // And the product is the product: against a plain sum.
+        // And the product is the product: against a plain sum. Bound: 7 terms of size <= 1 plus
+        // |y| <= 1 round to a few 2.2e-16 each, about 2e-15; 1e-14 leaves 5x, a wrong row index
+        // or sign is O(0.1).
         for i in 0..n {
             let want = y[i] - (0..m).map(|j| a[i * m + j] * x[j]).sum::<f64>();
             assert!((s0[i] - want).abs() < 1e-14);

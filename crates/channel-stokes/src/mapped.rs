@@ -225,7 +225,7 @@ impl Mapped {
     pub fn fd_build(&self) -> Option<(usize, f64, f64)> {
         self.fd
             .as_ref()
-            .map(|f| (f.nnz, f.build_seconds, f.factor_bytes))
+            .map(|f| (f.nnz, f.build_seconds, f.factor_bytes()))
     }
 
     fn dot(&self, ny: usize, a: &[C], b: &[C]) -> f64 {

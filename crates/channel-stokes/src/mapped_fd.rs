@@ -98,8 +98,6 @@ pub(crate) struct MappedFd {
     pub nnz: usize,
     /// Wall time of assembly and factorization, seconds.
     pub build_seconds: f64,
-    /// Bytes of the stored factors (the dense blocks and the sparse ones with their indices).
-    pub factor_bytes: f64,
 }
 
 impl std::fmt::Debug for MappedFd {
@@ -133,6 +131,15 @@ impl MappedFd {
         let blocks = if grid.nz > 1 { nzc - 1 } else { 1 };
         let nb = (4 * grid.ny) as f64;
         26.0 * blocks as f64 * grid.nx as f64 * nb * nb
+    }
+
+    /// Bytes of the stored factors (the dense blocks and the sparse ones with their indices).
+    pub fn factor_bytes(&self) -> f64 {
+        self.blocks
+            .iter()
+            .flatten()
+            .map(BlockCyclic::bytes)
+            .sum::<usize>() as f64
     }
 
     /// Assembles and factors the blocks of every `kz` of `grid` (a `z`-periodic channel).
@@ -197,11 +204,6 @@ impl MappedFd {
                 f
             }));
         }
-        let factor_bytes = blocks
-            .iter()
-            .flatten()
-            .map(BlockCyclic::bytes)
-            .sum::<usize>() as f64;
         let shift = (0..nx)
             .map(|m| {
                 if m == nx / 2 {
@@ -240,7 +242,6 @@ impl MappedFd {
                 .collect(),
             nnz,
             build_seconds: start.elapsed().as_secs_f64(),
-            factor_bytes,
         })
     }
 
